@@ -87,7 +87,7 @@ const maps::OccupancyGrid& cafe_map() {
       const Eigen::Isometry3d body = s.truth.isometry();
       const Eigen::Vector3d origin = body * Eigen::Vector3d(kMount.x_m, kMount.y_m, 0.30);
       for (int i = 0; i < s.scan->count; ++i) {
-        const double r = s.scan->ranges_m[static_cast<std::size_t>(i)];
+        const double r = static_cast<double>(s.scan->ranges_m[static_cast<std::size_t>(i)]);
         if (!std::isfinite(r) || r > 12.0) continue;
         const double a = static_cast<double>(s.scan->angle(i));
         const Eigen::Vector3d local(kMount.x_m + r * std::cos(a), kMount.y_m + r * std::sin(a),
