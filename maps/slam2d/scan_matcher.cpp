@@ -72,6 +72,8 @@ void ScanMatcher::query_region(const ScanPoints& scan, const core::Pose2D& prior
       hi = hi.cwiseMax(q);
     }
   }
+  // An empty scan queries nothing but the robot's own position (and never an infinite box).
+  if (scan.points.empty()) lo = hi = Eigen::Vector2d(prior.x_m, prior.y_m);
   const double w = window.angular_rad / (kSamples - 1);
   const double margin = window.linear_m + scan.max_point_range_m * (1.0 - std::cos(w)) + 0.1;
   lo.array() -= margin;
