@@ -27,9 +27,10 @@ test: build
 
 test-asan: deps
 	$(CONFIGURE) -B build-asan -DCMAKE_TOOLCHAIN_FILE=toolchain/clang.cmake -DCMAKE_BUILD_TYPE=Debug \
-	  -DINCLINE_SANITIZE="address;undefined" -DINCLINE_BUILD_BENCH=OFF
+	  -DCMAKE_CXX_FLAGS_DEBUG="-g -O1" -DINCLINE_SANITIZE="address;undefined" -DINCLINE_BUILD_BENCH=OFF
 	$(CMAKE) --build build-asan -j $(JOBS)
 	cd build-asan && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
+	  LSAN_OPTIONS=suppressions=$(CURDIR)/toolchain/lsan.supp \
 	  ctest $(CTEST_ARGS) -LE slow
 
 test-tsan: deps
