@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <exception>
 #include <limits>
+#include <string>
 
 #include "rt/clock.h"
 
@@ -405,14 +407,21 @@ void LoopbackSim::fault_event(std::size_t i, bool start, std::int64_t now) noexc
     case FaultKind::kCpuHog: {
       if (start) {
         auto group = std::make_unique<HogGroup>();
-        for (int k = 0; k < f.cpu_threads; ++k) {
-          group->threads.emplace_back([stop = &group->stop] {
-            volatile std::uint64_t x = 1;
-            while (!stop->load(std::memory_order_relaxed)) {
-              for (int j = 0; j < 10000; ++j)
-                x = x * 6364136223846793005ULL + 1442695040888963407ULL;
-            }
-          });
+        try {
+          for (int k = 0; k < f.cpu_threads; ++k) {
+            group->threads.emplace_back([stop = &group->stop] {
+              volatile std::uint64_t x = 1;
+              while (!stop->load(std::memory_order_relaxed)) {
+                for (int j = 0; j < 10000; ++j)
+                  x = x * 6364136223846793005ULL + 1442695040888963407ULL;
+              }
+            });
+          }
+        } catch (const std::exception& e) {
+          // The host refused a thread: run with the hogs that started, and say so.
+          applied = !group->threads.empty();
+          note = std::string("cpu_hog: started ") + std::to_string(group->threads.size()) +
+                 " of " + std::to_string(f.cpu_threads) + " threads: " + e.what();
         }
         hogs_[i] = std::move(group);
       } else if (hogs_[i]) {

@@ -74,9 +74,13 @@ TEST(Loopback, EveryFaultKindReachesTheDriversAndIsLifted) {
               fault(FaultKind::kDepthDropout, 12.0, 1.0), fault(FaultKind::kKidnap, 14.0, 0.0),
               fault(FaultKind::kCpuHog, 15.0, 0.5)};
   o.faults[5].kidnap_to = core::Pose2D{5.0, 2.0, 0.0};
+  // A coarser depth image (80x60 rays, delivered as rendered): the faults are what is tested,
+  // and this keeps 17 s of simulation affordable in unoptimised sanitizer builds.
+  o.depth.decimation = 8;
+  o.camera.full_resolution = false;
   Harness h(o);
   bool laser_stale = false, laser_garbage = false, bus_off = false, silent = false;
-  int frames_in_dropout = 0;
+  int frames_in_dropout = 0, frames_before_dropout = 0, frames_after_dropout = 0;
   bool recovered_laser = false, recovered_base = false;
   for (std::int64_t t = 0; t <= 17 * 1000 * kMs; t += 10 * kMs) {
     const double s = static_cast<double>(t) * 1e-9;
@@ -93,7 +97,9 @@ TEST(Loopback, EveryFaultKindReachesTheDriversAndIsLifted) {
     if (s > 9.2 && s < 10.0)
       silent = silent || h.base->state().fault == segway::SegwayFault::kSilent;
     if (s > 8.5 && s < 8.9) recovered_base = h.base->can_drive();
+    if (s > 11.05 && s < 11.95 && got) ++frames_before_dropout;
     if (s > 12.05 && s < 12.95 && got) ++frames_in_dropout;
+    if (s > 13.05 && s < 13.95 && got) ++frames_after_dropout;
   }
   EXPECT_TRUE(laser_stale);
   EXPECT_TRUE(laser_garbage);
@@ -101,7 +107,9 @@ TEST(Loopback, EveryFaultKindReachesTheDriversAndIsLifted) {
   EXPECT_TRUE(bus_off);
   EXPECT_TRUE(recovered_base);
   EXPECT_TRUE(silent);
+  EXPECT_GE(frames_before_dropout, 25);  // 30 Hz on both sides of the dropout, none inside
   EXPECT_EQ(frames_in_dropout, 0);
+  EXPECT_GE(frames_after_dropout, 25);
   EXPECT_TRUE(h.laser->fresh());
   EXPECT_TRUE(h.base->can_drive());
   const auto faults = h.sim->evaluation().faults();
@@ -222,6 +230,11 @@ TEST(Loopback, LaserOverAPtyWithTheSerialCodePath) {
 TEST(Loopback, RealTimeModeRunsTheSimulatorInItsOwnThread) {
   LoopbackOptions o;
   o.actors = std::vector<std::string>{};
+  // A coarse depth image (40x30 rays, delivered as rendered) so that the simulator keeps up
+  // with the wall clock even in an unoptimised sanitizer build on a loaded host: what is tested
+  // here is the thread and the clock, not the rendering speed (that is a benchmark).
+  o.depth.decimation = 16;
+  o.camera.full_resolution = false;
   Harness h(o);
   ASSERT_TRUE(h.sim->start_realtime());
   EXPECT_TRUE(h.sim->realtime_running());
