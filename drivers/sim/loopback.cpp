@@ -420,8 +420,8 @@ void LoopbackSim::fault_event(std::size_t i, bool start, std::int64_t now) noexc
         } catch (const std::exception& e) {
           // The host refused a thread: run with the hogs that started, and say so.
           applied = !group->threads.empty();
-          note = std::string("cpu_hog: started ") + std::to_string(group->threads.size()) +
-                 " of " + std::to_string(f.cpu_threads) + " threads: " + e.what();
+          note = std::string("cpu_hog: started ") + std::to_string(group->threads.size()) + " of " +
+                 std::to_string(f.cpu_threads) + " threads: " + e.what();
         }
         hogs_[i] = std::move(group);
       } else if (hogs_[i]) {

@@ -2,6 +2,7 @@
 // with the laser (40 Hz, 1081 beams) and the depth camera (30 Hz, 160x120 rays) on, while the
 // real Segway and Hokuyo drivers drain the devices and the teleop stand-in drives the mapping
 // tour. Each iteration is one simulated second (100 control cycles).
+#include <chrono>
 #include <string>
 
 #include <benchmark/benchmark.h>
@@ -40,6 +41,7 @@ void run(benchmark::State& state, bool laser_on, bool depth_on, bool full_resolu
                              TeleopOptions{});
   core::LaserScan scan;
   std::int64_t t = 0;
+  const auto wall0 = std::chrono::steady_clock::now();
   for (auto _ : state) {
     for (int cycle = 0; cycle < 100; ++cycle) {
       t += 10 * kMs;
@@ -52,7 +54,12 @@ void run(benchmark::State& state, bool laser_on, bool depth_on, bool full_resolu
       base.send_command(t, cmd.v_mps, cmd.w_radps);
     }
   }
-  state.counters["sim_s_per_wall_s"] =
+  const double wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  // Both rates: per wall second (what "x real time" means, on a quiet machine) and per CPU
+  // second of this process (kIsRate divides by CPU time; less disturbed by other load).
+  state.counters["sim_s_per_wall_s"] = static_cast<double>(state.iterations()) / wall_s;
+  state.counters["sim_s_per_cpu_s"] =
       benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
   state.counters["scans"] = static_cast<double>(sim->evaluation().devices().laser_scans_rendered);
 }

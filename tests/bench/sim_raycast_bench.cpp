@@ -1,5 +1,6 @@
 // Speed of the simulated sensors in the café: rays per second for the laser (1081 beams) and
-// the depth camera (160x120 rays), from poses along the mapping tour.
+// the depth camera (160x120 rays), from poses along the mapping tour. The rays/s counters are
+// per CPU second (Google Benchmark's kIsRate).
 #include <cmath>
 #include <string>
 #include <vector>

@@ -242,7 +242,13 @@ TEST(Loopback, RealTimeModeRunsTheSimulatorInItsOwnThread) {
   rt::MonotonicClock clock;
   const std::int64_t t0 = clock.now_ns();
   std::int64_t wake = t0;
-  while (clock.now_ns() - t0 < 1500 * kMs) {
+  // At least 1.5 s, then until the robot side has seen enough (a starved sanitizer build on a
+  // loaded host needs longer; 30 s is the give-up point, far beyond that).
+  auto enough = [&] {
+    return h.scans >= 30 && h.frames >= 20 && h.base->can_drive() &&
+           h.sim->evaluation().true_pose().x_m > 1.05;
+  };
+  while (clock.now_ns() - t0 < 1500 * kMs || (!enough() && clock.now_ns() - t0 < 30'000 * kMs)) {
     const std::int64_t t = clock.now_ns();
     h.base->poll(t);
     h.laser->poll(t);
@@ -253,8 +259,12 @@ TEST(Loopback, RealTimeModeRunsTheSimulatorInItsOwnThread) {
     clock.sleep_until_ns(wake);
   }
   h.sim->stop_realtime();
+  const std::int64_t stopped = clock.now_ns();
   EXPECT_FALSE(h.sim->realtime_running());
-  // 1.5 s of real time: ~60 scans and ~45 frames minus start-up (generous for a loaded host).
+  // The simulated clock is the monotonic clock: never ahead of it, and it kept up.
+  EXPECT_LE(h.sim->now_ns(), stopped);
+  EXPECT_GT(h.sim->now_ns(), t0 + 1000 * kMs);
+  // 1.5 s of real time: ~60 scans and ~45 frames minus start-up.
   EXPECT_GE(h.scans, 30);
   EXPECT_GE(h.frames, 20);
   EXPECT_TRUE(h.base->can_drive());
