@@ -6,9 +6,12 @@
 
 #include <gtest/gtest.h>
 
+#include "drivers/can/loopback_can.h"
+#include "drivers/segway/rmp_codec.h"
 #include "drivers/sim/collision.h"
 #include "drivers/sim/raycaster.h"
 #include "drivers/sim/robot_model.h"
+#include "drivers/sim/sim_rmp100.h"
 #include "drivers/sim/teleop.h"
 #include "drivers/sim/terrain.h"
 #include "drivers/sim/world.h"
@@ -276,6 +279,47 @@ TEST(Teleop, FollowsTheCafeTourTurningInPlaceAtCorners) {
   EXPECT_NEAR(robot.pose().y_m, 6.6, 0.15);
   EXPECT_NEAR(robot.pose().z_m, 0.36, 1e-9);  // it climbed the ramp onto the platform
   EXPECT_LT(t, 150.0);
+}
+
+// The simulated base alone on the loopback bus: its 0.4 s watchdog on both sides, and frames it
+// must refuse (counted as protocol errors, never executed).
+TEST(SimRmp, WatchdogZeroesTheCommandAbout400msAfterTheLastOne) {
+  Cafe c;
+  RobotModel robot(c.terrain, c.checker, RobotOptions{}, {2.0, 2.0, 0.0}, 1);
+  can::LoopbackCanPair bus;
+  SimRmp100 base(bus.b(), robot, SimRmpOptions{});
+  constexpr std::int64_t kMs = 1'000'000;
+  can::Frame f{};
+  ASSERT_EQ(bus.a().send(segway::encode(segway::make_command(100, -50)), 0), can::CanResult::kOk);
+  base.cycle(0);
+  EXPECT_EQ(base.executing(), (segway::CommandEcho{100, -50}));
+  for (std::int64_t t = 10 * kMs; t <= 390 * kMs; t += 10 * kMs) base.cycle(t);
+  EXPECT_EQ(base.executing(), (segway::CommandEcho{100, -50}));  // 390 ms: still obeying
+  EXPECT_EQ(base.counters().timeouts, 0u);
+  base.cycle(410 * kMs);
+  EXPECT_EQ(base.executing(), (segway::CommandEcho{}));  // 410 ms: stopped by itself
+  EXPECT_EQ(base.counters().timeouts, 1u);
+  // A new command revives it.
+  ASSERT_EQ(bus.a().send(segway::encode(segway::make_command(-30, 0)), 420 * kMs),
+            can::CanResult::kOk);
+  base.cycle(420 * kMs);
+  EXPECT_EQ(base.executing(), (segway::CommandEcho{-30, 0}));
+  while (bus.a().receive(f, 420 * kMs) == can::CanResult::kOk) {
+  }
+  EXPECT_EQ(base.counters().protocol_errors, 0u);
+
+  // Refused: a short 0x413, one beyond the ±1176 velocity limit, an id the base does not take.
+  can::Frame shortf = segway::encode(segway::make_command(200, 0));
+  shortf.len = 7;
+  segway::MotionCommand too_fast;
+  too_fast.velocity = 1177;
+  const std::uint8_t junk[8] = {1, 2, 3, 4, 5, 6, 7, 8};
+  for (const can::Frame& bad : {shortf, segway::encode(too_fast), can::make_frame(0x555, junk)}) {
+    ASSERT_EQ(bus.a().send(bad, 430 * kMs), can::CanResult::kOk);
+  }
+  base.cycle(430 * kMs);
+  EXPECT_EQ(base.counters().protocol_errors, 3u);
+  EXPECT_EQ(base.executing(), (segway::CommandEcho{-30, 0}));  // the last good command
 }
 
 }  // namespace
