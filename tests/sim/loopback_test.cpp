@@ -2,11 +2,14 @@
 #include "drivers/sim/loopback.h"
 
 #include <cstring>
+#include <limits>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
 #include "drivers/hokuyo/hokuyo_driver.h"
+#include "drivers/hokuyo/scip_codec.h"
 #include "drivers/segway/segway_driver.h"
 #include "drivers/sim/teleop.h"
 #include "rt/clock.h"
@@ -302,6 +305,108 @@ TEST(Loopback, RejectsBadOptions) {
   LoopbackOptions d;
   d.depth.range_min_m = 5.0;
   EXPECT_FALSE(LoopbackSim::create(w, d));
+}
+
+// The simulated UTM-30LX alone on a socketpair, parsed by the real SCIP codec: every command it
+// answers, and the ones it refuses.
+TEST(SimUtm, AnswersEveryScipCommandAndRefusesBadOnes) {
+  auto pair = hokuyo::make_stream_pair();
+  ASSERT_TRUE(pair) << pair.error();
+  auto& [host, device] = pair.value();
+  SimUtm30lx sensor(*device, SimUtmOptions{}, 1);
+  hokuyo::ScipParser parser;
+  std::int64_t t = 0;
+  // Sends one command line and returns the replies that came back.
+  auto ask = [&](std::string_view line) {
+    std::size_t n = 0;
+    EXPECT_EQ(host->write_some(line, n), hokuyo::IoResult::kOk);
+    EXPECT_EQ(n, line.size());
+    t += 10 * kMs;
+    sensor.service(t);
+    std::vector<hokuyo::ScipReply> replies;
+    char buf[8192];
+    while (host->read_some(buf, n) == hokuyo::IoResult::kOk && n > 0) {
+      std::size_t off = 0;
+      while (off < n) {
+        std::size_t used = 0;
+        const auto e = parser.feed({buf + off, n - off}, used);
+        off += used;
+        EXPECT_NE(e, hokuyo::ParseEvent::kBadChecksum);
+        if (e == hokuyo::ParseEvent::kReply) replies.push_back(parser.reply());
+        if (e == hokuyo::ParseEvent::kNeedMore) break;
+      }
+    }
+    return replies;
+  };
+  auto status = [](const hokuyo::ScipReply& r) { return std::string(r.status.data(), 2); };
+
+  auto vv = ask("VV\n");
+  ASSERT_EQ(vv.size(), 1u);
+  EXPECT_EQ(status(vv[0]), "00");
+  EXPECT_NE(vv[0].field("PROD").find("UTM-30LX"), std::string_view::npos);
+  EXPECT_EQ(vv[0].field("SERI"), "SIM00001");
+  auto pp = ask("PP\n");
+  ASSERT_EQ(pp.size(), 1u);
+  EXPECT_EQ(pp[0].field("DMIN"), "23");
+  EXPECT_EQ(pp[0].field("DMAX"), "60000");
+  EXPECT_EQ(pp[0].field("AMAX"), "1080");
+  EXPECT_EQ(pp[0].field("AFRT"), "540");
+  EXPECT_EQ(pp[0].field("SCAN"), "2400");
+  auto ii = ask("II\n");
+  ASSERT_EQ(ii.size(), 1u);
+  EXPECT_EQ(ii[0].field("LASR"), "OFF");
+
+  // GD with the laser off is refused; BM turns it on (twice: "02" already on).
+  auto gd_off = ask("GD0000108001\n");
+  ASSERT_EQ(gd_off.size(), 1u);
+  EXPECT_EQ(status(gd_off[0]), "10");
+  auto bm = ask("BM\n");
+  ASSERT_EQ(bm.size(), 1u);
+  EXPECT_EQ(status(bm[0]), "00");
+  EXPECT_EQ(status(ask("BM\n").at(0)), "02");
+  EXPECT_TRUE(sensor.laser_on());
+
+  // GD: one scan at the next scan time, nothing before it.
+  EXPECT_TRUE(ask("GD0000108001\n").empty());
+  EXPECT_TRUE(sensor.wants_scan());
+  core::LaserScan scan;
+  scan.count = 1081;
+  for (int i = 0; i < scan.count; ++i) scan.ranges_m[static_cast<std::size_t>(i)] = 2.0f;
+  scan.ranges_m[540] = std::numeric_limits<float>::quiet_NaN();  // no return
+  sensor.scan_complete(scan, t);
+  auto gd = ask("");
+  ASSERT_EQ(gd.size(), 1u);
+  EXPECT_EQ(status(gd[0]), "00");
+  ASSERT_EQ(gd[0].count, 1081);
+  EXPECT_EQ(gd[0].ranges_mm[0], 2000u);
+  EXPECT_EQ(gd[0].ranges_mm[1080], 2000u);
+  EXPECT_LT(gd[0].ranges_mm[540], 23u);  // an error code below DMIN
+  EXPECT_FALSE(sensor.wants_scan());
+
+  // Refused: an unknown command, a malformed scan command, a step beyond AMAX. The host's
+  // parser drops replies to commands it would never send (their echo is not a command), so
+  // these are checked byte for byte: echo, error status with its checksum, empty line.
+  auto ask_raw = [&](std::string_view line) {
+    std::size_t n = 0;
+    EXPECT_EQ(host->write_some(line, n), hokuyo::IoResult::kOk);
+    t += 10 * kMs;
+    sensor.service(t);
+    std::string got;
+    char buf[512];
+    while (host->read_some(buf, n) == hokuyo::IoResult::kOk && n > 0) got.append(buf, n);
+    return got;
+  };
+  const std::uint64_t rejected = sensor.counters().rejected_commands;
+  EXPECT_EQ(ask_raw("XX\n"), "XX\n0Ee\n\n");                            // unknown command
+  EXPECT_EQ(ask_raw("MD000010800\n"), "MD000010800\n0Ee\n\n");          // wrong length
+  EXPECT_EQ(ask_raw("MD0000108101000\n"), "MD0000108101000\n04T\n\n");  // end step > AMAX
+  EXPECT_EQ(sensor.counters().rejected_commands, rejected + 3);
+  EXPECT_FALSE(sensor.wants_scan());  // none of them started a scan
+
+  // QT: laser off, no scans.
+  EXPECT_EQ(status(ask("QT\n").at(0)), "00");
+  EXPECT_FALSE(sensor.laser_on());
+  EXPECT_EQ(ask("II\n").at(0).field("LASR"), "OFF");
 }
 
 }  // namespace
