@@ -312,20 +312,22 @@ TEST(Loopback, RejectsBadOptions) {
 TEST(SimUtm, AnswersEveryScipCommandAndRefusesBadOnes) {
   auto pair = hokuyo::make_stream_pair();
   ASSERT_TRUE(pair) << pair.error();
-  auto& [host, device] = pair.value();
-  SimUtm30lx sensor(*device, SimUtmOptions{}, 1);
+  // Named references, not a structured binding: lambdas below capture them (clang < 16).
+  hokuyo::FdStream& host = *pair.value().first;
+  hokuyo::FdStream& device = *pair.value().second;
+  SimUtm30lx sensor(device, SimUtmOptions{}, 1);
   hokuyo::ScipParser parser;
   std::int64_t t = 0;
   // Sends one command line and returns the replies that came back.
   auto ask = [&](std::string_view line) {
     std::size_t n = 0;
-    EXPECT_EQ(host->write_some(line, n), hokuyo::IoResult::kOk);
+    EXPECT_EQ(host.write_some(line, n), hokuyo::IoResult::kOk);
     EXPECT_EQ(n, line.size());
     t += 10 * kMs;
     sensor.service(t);
     std::vector<hokuyo::ScipReply> replies;
     char buf[8192];
-    while (host->read_some(buf, n) == hokuyo::IoResult::kOk && n > 0) {
+    while (host.read_some(buf, n) == hokuyo::IoResult::kOk && n > 0) {
       std::size_t off = 0;
       while (off < n) {
         std::size_t used = 0;
@@ -388,12 +390,12 @@ TEST(SimUtm, AnswersEveryScipCommandAndRefusesBadOnes) {
   // these are checked byte for byte: echo, error status with its checksum, empty line.
   auto ask_raw = [&](std::string_view line) {
     std::size_t n = 0;
-    EXPECT_EQ(host->write_some(line, n), hokuyo::IoResult::kOk);
+    EXPECT_EQ(host.write_some(line, n), hokuyo::IoResult::kOk);
     t += 10 * kMs;
     sensor.service(t);
     std::string got;
     char buf[512];
-    while (host->read_some(buf, n) == hokuyo::IoResult::kOk && n > 0) got.append(buf, n);
+    while (host.read_some(buf, n) == hokuyo::IoResult::kOk && n > 0) got.append(buf, n);
     return got;
   };
   const std::uint64_t rejected = sensor.counters().rejected_commands;
