@@ -2,11 +2,14 @@
 #include "drivers/sim/loopback.h"
 
 #include <cstring>
+#include <limits>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
 #include "drivers/hokuyo/hokuyo_driver.h"
+#include "drivers/hokuyo/scip_codec.h"
 #include "drivers/segway/segway_driver.h"
 #include "drivers/sim/teleop.h"
 #include "rt/clock.h"
@@ -74,9 +77,13 @@ TEST(Loopback, EveryFaultKindReachesTheDriversAndIsLifted) {
               fault(FaultKind::kDepthDropout, 12.0, 1.0), fault(FaultKind::kKidnap, 14.0, 0.0),
               fault(FaultKind::kCpuHog, 15.0, 0.5)};
   o.faults[5].kidnap_to = core::Pose2D{5.0, 2.0, 0.0};
+  // A coarser depth image (80x60 rays, delivered as rendered): the faults are what is tested,
+  // and this keeps 17 s of simulation affordable in unoptimised sanitizer builds.
+  o.depth.decimation = 8;
+  o.camera.full_resolution = false;
   Harness h(o);
   bool laser_stale = false, laser_garbage = false, bus_off = false, silent = false;
-  int frames_in_dropout = 0;
+  int frames_in_dropout = 0, frames_before_dropout = 0, frames_after_dropout = 0;
   bool recovered_laser = false, recovered_base = false;
   for (std::int64_t t = 0; t <= 17 * 1000 * kMs; t += 10 * kMs) {
     const double s = static_cast<double>(t) * 1e-9;
@@ -93,7 +100,9 @@ TEST(Loopback, EveryFaultKindReachesTheDriversAndIsLifted) {
     if (s > 9.2 && s < 10.0)
       silent = silent || h.base->state().fault == segway::SegwayFault::kSilent;
     if (s > 8.5 && s < 8.9) recovered_base = h.base->can_drive();
+    if (s > 11.05 && s < 11.95 && got) ++frames_before_dropout;
     if (s > 12.05 && s < 12.95 && got) ++frames_in_dropout;
+    if (s > 13.05 && s < 13.95 && got) ++frames_after_dropout;
   }
   EXPECT_TRUE(laser_stale);
   EXPECT_TRUE(laser_garbage);
@@ -101,7 +110,9 @@ TEST(Loopback, EveryFaultKindReachesTheDriversAndIsLifted) {
   EXPECT_TRUE(bus_off);
   EXPECT_TRUE(recovered_base);
   EXPECT_TRUE(silent);
+  EXPECT_GE(frames_before_dropout, 25);  // 30 Hz on both sides of the dropout, none inside
   EXPECT_EQ(frames_in_dropout, 0);
+  EXPECT_GE(frames_after_dropout, 25);
   EXPECT_TRUE(h.laser->fresh());
   EXPECT_TRUE(h.base->can_drive());
   const auto faults = h.sim->evaluation().faults();
@@ -222,6 +233,11 @@ TEST(Loopback, LaserOverAPtyWithTheSerialCodePath) {
 TEST(Loopback, RealTimeModeRunsTheSimulatorInItsOwnThread) {
   LoopbackOptions o;
   o.actors = std::vector<std::string>{};
+  // A coarse depth image (40x30 rays, delivered as rendered) so that the simulator keeps up
+  // with the wall clock even in an unoptimised sanitizer build on a loaded host: what is tested
+  // here is the thread and the clock, not the rendering speed (that is a benchmark).
+  o.depth.decimation = 16;
+  o.camera.full_resolution = false;
   Harness h(o);
   ASSERT_TRUE(h.sim->start_realtime());
   EXPECT_TRUE(h.sim->realtime_running());
@@ -229,7 +245,13 @@ TEST(Loopback, RealTimeModeRunsTheSimulatorInItsOwnThread) {
   rt::MonotonicClock clock;
   const std::int64_t t0 = clock.now_ns();
   std::int64_t wake = t0;
-  while (clock.now_ns() - t0 < 1500 * kMs) {
+  // At least 1.5 s, then until the robot side has seen enough (a starved sanitizer build on a
+  // loaded host needs longer; 30 s is the give-up point, far beyond that).
+  auto enough = [&] {
+    return h.scans >= 30 && h.frames >= 20 && h.base->can_drive() &&
+           h.sim->evaluation().true_pose().x_m > 1.05;
+  };
+  while (clock.now_ns() - t0 < 1500 * kMs || (!enough() && clock.now_ns() - t0 < 30'000 * kMs)) {
     const std::int64_t t = clock.now_ns();
     h.base->poll(t);
     h.laser->poll(t);
@@ -240,8 +262,12 @@ TEST(Loopback, RealTimeModeRunsTheSimulatorInItsOwnThread) {
     clock.sleep_until_ns(wake);
   }
   h.sim->stop_realtime();
+  const std::int64_t stopped = clock.now_ns();
   EXPECT_FALSE(h.sim->realtime_running());
-  // 1.5 s of real time: ~60 scans and ~45 frames minus start-up (generous for a loaded host).
+  // The simulated clock is the monotonic clock: never ahead of it, and it kept up.
+  EXPECT_LE(h.sim->now_ns(), stopped);
+  EXPECT_GT(h.sim->now_ns(), t0 + 1000 * kMs);
+  // 1.5 s of real time: ~60 scans and ~45 frames minus start-up.
   EXPECT_GE(h.scans, 30);
   EXPECT_GE(h.frames, 20);
   EXPECT_TRUE(h.base->can_drive());
@@ -279,6 +305,110 @@ TEST(Loopback, RejectsBadOptions) {
   LoopbackOptions d;
   d.depth.range_min_m = 5.0;
   EXPECT_FALSE(LoopbackSim::create(w, d));
+}
+
+// The simulated UTM-30LX alone on a socketpair, parsed by the real SCIP codec: every command it
+// answers, and the ones it refuses.
+TEST(SimUtm, AnswersEveryScipCommandAndRefusesBadOnes) {
+  auto pair = hokuyo::make_stream_pair();
+  ASSERT_TRUE(pair) << pair.error();
+  // Named references, not a structured binding: lambdas below capture them (clang < 16).
+  hokuyo::FdStream& host = *pair.value().first;
+  hokuyo::FdStream& device = *pair.value().second;
+  SimUtm30lx sensor(device, SimUtmOptions{}, 1);
+  hokuyo::ScipParser parser;
+  std::int64_t t = 0;
+  // Sends one command line and returns the replies that came back.
+  auto ask = [&](std::string_view line) {
+    std::size_t n = 0;
+    EXPECT_EQ(host.write_some(line, n), hokuyo::IoResult::kOk);
+    EXPECT_EQ(n, line.size());
+    t += 10 * kMs;
+    sensor.service(t);
+    std::vector<hokuyo::ScipReply> replies;
+    char buf[8192];
+    while (host.read_some(buf, n) == hokuyo::IoResult::kOk && n > 0) {
+      std::size_t off = 0;
+      while (off < n) {
+        std::size_t used = 0;
+        const auto e = parser.feed({buf + off, n - off}, used);
+        off += used;
+        EXPECT_NE(e, hokuyo::ParseEvent::kBadChecksum);
+        if (e == hokuyo::ParseEvent::kReply) replies.push_back(parser.reply());
+        if (e == hokuyo::ParseEvent::kNeedMore) break;
+      }
+    }
+    return replies;
+  };
+  auto status = [](const hokuyo::ScipReply& r) { return std::string(r.status.data(), 2); };
+
+  auto vv = ask("VV\n");
+  ASSERT_EQ(vv.size(), 1u);
+  EXPECT_EQ(status(vv[0]), "00");
+  EXPECT_NE(vv[0].field("PROD").find("UTM-30LX"), std::string_view::npos);
+  EXPECT_EQ(vv[0].field("SERI"), "SIM00001");
+  auto pp = ask("PP\n");
+  ASSERT_EQ(pp.size(), 1u);
+  EXPECT_EQ(pp[0].field("DMIN"), "23");
+  EXPECT_EQ(pp[0].field("DMAX"), "60000");
+  EXPECT_EQ(pp[0].field("AMAX"), "1080");
+  EXPECT_EQ(pp[0].field("AFRT"), "540");
+  EXPECT_EQ(pp[0].field("SCAN"), "2400");
+  auto ii = ask("II\n");
+  ASSERT_EQ(ii.size(), 1u);
+  EXPECT_EQ(ii[0].field("LASR"), "OFF");
+
+  // GD with the laser off is refused; BM turns it on (twice: "02" already on).
+  auto gd_off = ask("GD0000108001\n");
+  ASSERT_EQ(gd_off.size(), 1u);
+  EXPECT_EQ(status(gd_off[0]), "10");
+  auto bm = ask("BM\n");
+  ASSERT_EQ(bm.size(), 1u);
+  EXPECT_EQ(status(bm[0]), "00");
+  EXPECT_EQ(status(ask("BM\n").at(0)), "02");
+  EXPECT_TRUE(sensor.laser_on());
+
+  // GD: one scan at the next scan time, nothing before it.
+  EXPECT_TRUE(ask("GD0000108001\n").empty());
+  EXPECT_TRUE(sensor.wants_scan());
+  core::LaserScan scan;
+  scan.count = 1081;
+  for (int i = 0; i < scan.count; ++i) scan.ranges_m[static_cast<std::size_t>(i)] = 2.0f;
+  scan.ranges_m[540] = std::numeric_limits<float>::quiet_NaN();  // no return
+  sensor.scan_complete(scan, t);
+  auto gd = ask("");
+  ASSERT_EQ(gd.size(), 1u);
+  EXPECT_EQ(status(gd[0]), "00");
+  ASSERT_EQ(gd[0].count, 1081);
+  EXPECT_EQ(gd[0].ranges_mm[0], 2000u);
+  EXPECT_EQ(gd[0].ranges_mm[1080], 2000u);
+  EXPECT_LT(gd[0].ranges_mm[540], 23u);  // an error code below DMIN
+  EXPECT_FALSE(sensor.wants_scan());
+
+  // Refused: an unknown command, a malformed scan command, a step beyond AMAX. The host's
+  // parser drops replies to commands it would never send (their echo is not a command), so
+  // these are checked byte for byte: echo, error status with its checksum, empty line.
+  auto ask_raw = [&](std::string_view line) {
+    std::size_t n = 0;
+    EXPECT_EQ(host.write_some(line, n), hokuyo::IoResult::kOk);
+    t += 10 * kMs;
+    sensor.service(t);
+    std::string got;
+    char buf[512];
+    while (host.read_some(buf, n) == hokuyo::IoResult::kOk && n > 0) got.append(buf, n);
+    return got;
+  };
+  const std::uint64_t rejected = sensor.counters().rejected_commands;
+  EXPECT_EQ(ask_raw("XX\n"), "XX\n0Ee\n\n");                            // unknown command
+  EXPECT_EQ(ask_raw("MD000010800\n"), "MD000010800\n0Ee\n\n");          // wrong length
+  EXPECT_EQ(ask_raw("MD0000108101000\n"), "MD0000108101000\n04T\n\n");  // end step > AMAX
+  EXPECT_EQ(sensor.counters().rejected_commands, rejected + 3);
+  EXPECT_FALSE(sensor.wants_scan());  // none of them started a scan
+
+  // QT: laser off, no scans.
+  EXPECT_EQ(status(ask("QT\n").at(0)), "00");
+  EXPECT_FALSE(sensor.laser_on());
+  EXPECT_EQ(ask("II\n").at(0).field("LASR"), "OFF");
 }
 
 }  // namespace
