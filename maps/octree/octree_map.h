@@ -45,16 +45,28 @@ struct OctreeMapOptions {
   /// ray count of kVoxelCentre, the geometry of kPoint: no ray is bent into the surface's voxel
   /// row as a snap to the centre does).
   enum class Endpoints : std::uint8_t { kVoxelCentre, kPoint, kPointOncePerVoxel };
-  Endpoints endpoints = Endpoints::kVoxelCentre;
+  Endpoints endpoints = Endpoints::kPointOncePerVoxel;
   /// Misses are not applied to voxels the ray enters within this distance of its endpoint.
   /// 0 = OctoMap's model. A ray that meets a thin horizontal surface at a grazing angle (a
   /// table top seen from below at 5°) runs inside that surface's voxel row for r / tan(5°) before
   /// its endpoint and would clear it; a margin keeps such surfaces.
-  double free_space_margin_m = 0.0;
+  double free_space_margin_m = 0.3;
   std::size_t max_points_per_frame = 320 * 240;  ///< scratch sizing (points after decimation)
 
   /// Empty when valid, otherwise the first bad field and why.
   [[nodiscard]] std::string validate() const;
+
+  /// OctoMap's own insertion model: insertPointCloud(cloud, origin, max_range, false,
+  /// discretize = true) gives the same tree (the speed reference of the benchmark). The
+  /// defaults differ in two places on purpose, for the café's thin table tops and treads seen at
+  /// grazing angles: rays end at the points, not at voxel centres, and the last 0.3 m of a ray
+  /// clears nothing (see free_space_margin_m).
+  [[nodiscard]] static OctreeMapOptions octomap_reference() {
+    OctreeMapOptions o;
+    o.endpoints = Endpoints::kVoxelCentre;
+    o.free_space_margin_m = 0.0;
+    return o;
+  }
 };
 
 /// What one insertion did. Counts are of voxels of this frame.

@@ -7,5 +7,11 @@ incline_library(NAME incline_maps_traverse
 # Scoring needs the simulated world's truth; kept apart so the robot's library does not.
 incline_library(NAME incline_maps_traverse_eval SOURCES traverse_score.cpp
                 LIBS incline_maps_traverse incline_drivers_sim)
+incline_app_link(incline_maps_traverse_eval incline_maps_octree)
 incline_test(NAME maps_traverse_test SOURCES ${PROJECT_SOURCE_DIR}/tests/maps/traverse_test.cpp
              LIBS incline_maps_traverse_eval incline_maps_octree)
+incline_test(NAME maps_traverse_cafe_test
+             SOURCES ${PROJECT_SOURCE_DIR}/tests/maps/traverse_cafe_test.cpp
+             LIBS incline_maps_traverse_eval incline_maps_octree LABELS slow)
+incline_bench(NAME traverse_bench SOURCES ${PROJECT_SOURCE_DIR}/tests/bench/traverse_bench.cpp
+              LIBS incline_maps_traverse incline_maps_octree incline_drivers_sim)

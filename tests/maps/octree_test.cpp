@@ -12,23 +12,34 @@
 #include "maps/octree/octree_map.h"
 #include "maps/octree/octree_mapper.h"
 #include "maps/octree/scan_integrator.h"
-#include "tests/maps/octree_scene.h"
+#include "tests/maps/octree_sim_frames.h"
 
 namespace incline::maps {
 namespace {
 
 namespace fs = std::filesystem;
-using testing::Camera;
-using testing::Scene;
+namespace sim = drivers::sim;
 
-Scene room_scene() {
-  Scene s;
-  s.add_floor(-10, -10, 10, 10);
-  s.add_box(3.0, -3, 0, 3.2, 3, 2.5);     // wall ahead
-  s.add_box(1.5, 0.5, 0, 2.0, 1.0, 0.4);  // a low box
-  s.add_ramp({1.0, -1.5}, {2.8, -1.5}, 1.0, 0.0, 0.3);
-  s.add_table(2.0, 1.8, 0.8, 0.8, 0.75, 0.04, 0.03);
-  return s;
+// A hall with a wall ahead of the robot (x = 5), a low box, a ramp and a table.
+sim::World room_world() {
+  sim::World w = testing::hall(8.0, 8.0);
+  w.primitives.push_back(testing::prim("wall", sim::Box{{5.0, 1.0, 0}, {5.2, 7.0, 2.5}, 0}));
+  w.primitives.push_back(testing::prim("box", sim::Box{{3.5, 4.5, 0}, {4.0, 5.0, 0.4}, 0}));
+  w.primitives.push_back(
+      testing::prim("ramp", sim::Ramp{{3.0, 2.5}, {4.8, 2.5}, 1.0, 0.0, 0.3}));
+  w.primitives.push_back(
+      testing::prim("table", sim::Table{{4.0, 5.8}, 0.8, 0.8, 0.75, 0.04, 0.03}));
+  return w;
+}
+
+const sim::World& room() {
+  static const sim::World w = room_world();
+  return w;
+}
+
+testing::SimFrame frame_at(double x, double y, double yaw, std::uint64_t seed = 1) {
+  static const testing::SimRenderer renderer(room());
+  return renderer.render({x, y, yaw}, seed);
 }
 
 octomap::Pointcloud to_octomap(const std::vector<CloudPoint>& pts, const Eigen::Isometry3f& pose) {
@@ -106,19 +117,18 @@ TEST(OctreeMap, DefaultsAreThePapers) {
 // The fast path must reproduce stock insertPointCloud(discretize = true) on a sequence of
 // frames from several poses (overlapping views, so updates accumulate and clamp).
 TEST(ScanIntegrator, MatchesStockOctoMapOnASequenceOfFrames) {
-  const Scene scene = room_scene();
-  const Camera cam;
-  OctreeMapOptions opt;
+  OctreeMapOptions opt = OctreeMapOptions::octomap_reference();
   OctreeMap fast(opt);
   octomap::OcTree stock(opt.resolution_m);
   set_probs(stock, opt);
-  std::mt19937 rng(7);
   octomap::KeySet all;
-  const double poses[][3] = {{0, 0, 0}, {0.1, 0.05, 0.1}, {0.2, -0.1, -0.3},
-                             {0.3, 0.3, 0.5}, {0.0, 0.0, 0.02}, {0.5, -0.5, -0.6}};
+  const double poses[][3] = {{2, 4, 0}, {2.1, 4.05, 0.1}, {2.2, 3.9, -0.3},
+                             {2.3, 4.3, 0.5}, {2.0, 4.0, 0.02}, {2.5, 3.5, -0.6}};
+  std::uint64_t seed = 7;
   for (const auto& q : poses) {
-    const auto pose = testing::camera_pose(cam, q[0], q[1], q[2]);
-    const auto pts = testing::render(scene, cam, pose, rng);
+    const auto fr0 = frame_at(q[0], q[1], q[2], seed++);
+    const auto& pose = fr0.sensor_in_map;
+    const auto& pts = fr0.points;
     ASSERT_GT(pts.size(), 10000u);
     const auto pc = to_octomap(pts, pose);
     const octomap::point3d origin(pose.translation().x(), pose.translation().y(),
@@ -218,11 +228,9 @@ TEST(OctreeMap, RejectsBadFramesWithDistinctStatuses) {
 }
 
 TEST(OctreeMap, SensorFrameInsertEqualsMapFrameInsert) {
-  const Scene scene = room_scene();
-  const Camera cam;
-  std::mt19937 rng(3);
-  const auto pose = testing::camera_pose(cam, 0.2, -0.1, 0.3, 0.1, 0.05);
-  const auto pts = testing::render(scene, cam, pose, rng);
+  const auto f = frame_at(2.2, 3.9, 0.3, 3);
+  const auto& pose = f.sensor_in_map;
+  const auto& pts = f.points;
   OctreeMap a;
   OctreeMap b;
   a.insert(pts, pose);
@@ -246,10 +254,8 @@ class OctreeFileTest : public ::testing::Test {
   std::string path(const std::string& n) const { return (dir_ / n).string(); }
   std::string saved_map() {
     OctreeMap m;
-    std::mt19937 rng(1);
-    const Camera cam;
-    const auto pose = testing::camera_pose(cam, 0, 0, 0);
-    m.insert(testing::render(room_scene(), cam, pose, rng), pose);
+    const auto f = frame_at(2, 4, 0);
+    m.insert(f.points, f.sensor_in_map);
     const auto p = path("m.bt");
     EXPECT_TRUE(m.save_bt(p));
     nodes_ = m.num_nodes();
@@ -415,44 +421,41 @@ TEST(OctreeMapper, ExactAccountingWithoutThreads) {
 }
 
 TEST(OctreeMapper, RebuildFromKeyframesAtCorrectedPoses) {
-  const Scene scene = room_scene();
-  const Camera cam;
-  std::mt19937 rng(5);
   OctreeMapperOptions mo;
-  mo.keyframe_min_translation_m = 0.2;
+  mo.keyframe_min_translation_m = 0.15;
   OctreeMapper mapper(mo);
   CloudQueue q({.slots = 2, .max_points = 160 * 120});
   for (int i = 0; i < 6; ++i) {
-    const auto pose = testing::camera_pose(cam, 0.1 * i, 0, 0);
-    const auto pts = testing::render(scene, cam, pose, rng);
+    const auto fr = frame_at(2.0 + 0.1 * i, 4.0, 0.0, static_cast<std::uint64_t>(i));
     CloudFrame* f = q.try_acquire();
     ASSERT_NE(f, nullptr);
-    std::copy(pts.begin(), pts.end(), f->points.begin());
-    f->count = static_cast<std::uint32_t>(pts.size());
-    f->sensor_in_map = pose;
+    std::copy(fr.points.begin(), fr.points.end(), f->points.begin());
+    f->count = static_cast<std::uint32_t>(fr.points.size());
+    f->sensor_in_map = fr.sensor_in_map;
     f->sequence = static_cast<std::uint64_t>(i);
     q.publish(f);
     mapper.poll(q);
   }
   EXPECT_EQ(mapper.counters().frames_integrated, 6u);
-  EXPECT_EQ(mapper.keyframes().size(), 3u);  // every 0.2 m: at 0, 0.2, 0.4
-  // The wall at x = 3 is occupied; after a "loop closure" shifting every pose by +1 m in y the
-  // wall's voxels move with it.
-  const auto* before = mapper.map().tree().search(3.0, 0.0, 0.6);
-  ASSERT_NE(before, nullptr);
-  EXPECT_TRUE(mapper.map().tree().isNodeOccupied(before));
+  EXPECT_EQ(mapper.keyframes().size(), 3u);  // 0.15 m apart at least: at 2.0, 2.2, 2.4
+  // The wall's face at x = 5 is occupied; after a "loop closure" shifting every pose by 1 m in
+  // y the wall's voxels move with it.
+  const auto occupied = [&](double x, double y, double z) {
+    const auto* n = mapper.map().tree().search(x, y, z);
+    return n != nullptr && mapper.map().tree().isNodeOccupied(n);
+  };
+  ASSERT_TRUE(occupied(5.025, 4.0, 0.6));
+  const Eigen::Isometry3f first = mapper.keyframes()[0].sensor_in_map;
   const std::size_t n = mapper.rebuild([](const Keyframe& k) {
     Eigen::Isometry3f p = k.sensor_in_map;
-    p.pretranslate(Eigen::Vector3f(0.0f, 5.0f, 0.0f));
+    p.pretranslate(Eigen::Vector3f(0.0f, 1.0f, 0.0f));
     return std::optional<Eigen::Isometry3f>(p);
   });
   EXPECT_EQ(n, 3u);
-  EXPECT_EQ(mapper.map().tree().search(3.0, 0.0, 0.6), nullptr);
-  const auto* after = mapper.map().tree().search(3.0, 5.0, 0.6);
-  ASSERT_NE(after, nullptr);
-  EXPECT_TRUE(mapper.map().tree().isNodeOccupied(after));
+  EXPECT_TRUE(occupied(5.025, 5.0, 0.6));
+  EXPECT_FALSE(occupied(5.025, 3.0, 0.6));  // was wall, now outside the moved views
   EXPECT_FLOAT_EQ(mapper.keyframes()[0].sensor_in_map.translation().y(),
-                  testing::camera_pose(cam, 0, 0, 0).translation().y() + 5.0f);
+                  first.translation().y() + 1.0f);
 }
 
 }  // namespace
