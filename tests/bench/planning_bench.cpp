@@ -519,10 +519,12 @@ void replanning(BenchMap& m, int runs, double budget_ms) {
   }
   m.map->clear_overlay();
   std::printf(
-      "| replans | new path | unreachable / invalid (answered at once) | median ms | p99 ms | "
+      "| replans | new path | unreachable / invalid (answered at once) | no path in budget | "
+      "median ms | p99 ms | "
       "max ms | CPU median ms | CPU p99 ms | median overlay + relabel ms (wall) |\n"
-      "|---|---|---|---|---|---|---|---|---|\n");
-  std::printf("| %d | %d | %d | %s | %s | %s | %s | %s | %s |\n", tried, ok, blocked_or_invalid,
+      "|---|---|---|---|---|---|---|---|---|---|\n");
+  std::printf("| %d | %d | %d | %d | %s | %s | %s | %s | %s | %s |\n", tried, ok,
+              blocked_or_invalid, tried - ok - blocked_or_invalid,
               fmt(3, quantile(total, 0.5)).c_str(), fmt(3, quantile(total, 0.99)).c_str(),
               fmt(3, quantile(total, 1.0)).c_str(), fmt(3, quantile(cpu, 0.5)).c_str(),
               fmt(3, quantile(cpu, 0.99)).c_str(), fmt(3, quantile(overlay_wall, 0.5)).c_str());
@@ -624,6 +626,11 @@ int main(int argc, char** argv) {
     const double res = m.grid.resolution();
     print_row(
         run_ours(m, "vss-rrt", PlannerOptions{.kind = PlannerKind::kVssRrt}, runs, budget_ms));
+    {
+      PlannerOptions refine;
+      refine.refine_rounds = 3;
+      print_row(run_ours(m, "vss-rrt + 3 refine rounds", refine, runs, budget_ms));
+    }
     print_row(run_ours(m, "rrt (40 cells)",
                        PlannerOptions{.kind = PlannerKind::kRrt, .step_m = 40 * res}, runs,
                        budget_ms));
