@@ -8,7 +8,6 @@
 #include <cmath>
 #include <limits>
 #include <sstream>
-#include <cstdio>
 #include <cstdlib>
 
 #include "maps/distance/distance_field.h"
@@ -80,8 +79,8 @@ constexpr int kNoRow = std::numeric_limits<int>::min();
 constexpr int kInf = std::numeric_limits<int>::max();
 constexpr int kOrtho = 10;  // geodesic distances in tenths of a cell (diagonal 14)
 constexpr int kDiag = 14;
-constexpr int kGroundGap = 2;
-constexpr std::size_t kMinSlopeCells = 20;  // 0.05 m² at 0.05 m  // unknown voxels allowed between a ground voxel and free space
+constexpr int kGroundGap = 2;  // unknown voxels allowed between a ground voxel and free space
+constexpr std::size_t kMinSlopeCells = 20;  // 0.05 m² at 0.05 m
 
 enum class Kind : std::uint8_t { kUnknown, kGround, kObstacle, kFace };
 
@@ -121,9 +120,10 @@ struct Ground {
   [[nodiscard]] bool joined(std::size_t a, std::size_t b) const;
 
   // Two neighbours a, b = a + dir are on one surface when both are ground, their heights differ
-  // by at most step_rows, and so do a with the cell after b and b with the cell before a: a
-  // face on a voxel boundary splits its hits between two columns and leaves one-cell strips of
-  // intermediate height along it, which must not bridge the step.
+  // by at most step_rows, and neither is a one-cell strip of intermediate height between the
+  // other and the cell beyond it (joined to both, which are a step apart): a face on a voxel
+  // boundary splits its hits between two columns and leaves such strips along it, which must
+  // not bridge the step.
   void compute_links();
 };
 
@@ -156,13 +156,22 @@ void Ground::compute_links() {
         if (!inside(x + dx, y + dy)) continue;
         const std::size_t j = at(x + dx, y + dy);
         if (!ground(j) || std::abs(row[i] - row[j]) > step_rows) continue;
+        // j is an intermediate strip between i and j2 (it joins both, they do not join).
         if (inside(x + 2 * dx, y + 2 * dy)) {
           const std::size_t j2 = at(x + 2 * dx, y + 2 * dy);
-          if (ground(j2) && std::abs(row[j2] - row[i]) > step_rows) continue;
+          if (ground(j2) && std::abs(row[j2] - row[i]) > step_rows &&
+              std::abs(row[j2] - row[j]) <= step_rows) {
+            continue;
+          }
         }
+        // i is an intermediate strip between i0 and j. A cell that does not join i0 either
+        // (the top edge of a sharp step) is not a strip and keeps its link inwards.
         if (inside(x - dx, y - dy)) {
           const std::size_t i0 = at(x - dx, y - dy);
-          if (ground(i0) && std::abs(row[i0] - row[j]) > step_rows) continue;
+          if (ground(i0) && std::abs(row[i0] - row[j]) > step_rows &&
+              std::abs(row[i0] - row[i]) <= step_rows) {
+            continue;
+          }
         }
         m = static_cast<std::uint8_t>(m | (1u << k));
       }
@@ -210,8 +219,9 @@ Ground analyse_columns(const VoxelColumns& cols, const TraverseOptions& o) {
   // voxel boundary, and noise plus OctoMap's rays to voxel centres split it between the two rows
   // around it (near the sensor the upper row keeps its hits, far away the rays aimed at the
   // lower row's centres clear the upper one); a one-voxel floor "step" would read as a layer
-  // contour. When the row next to the commonest holds at least 5 % as many columns, both rows
-  // are the floor (a one-voxel difference is within the step tolerance anyway).
+  // contour. When the row next to the commonest holds at least 5 % as many columns and its
+  // cells interleave with it, both rows are the floor (a one-voxel difference is within the
+  // step tolerance anyway).
   if (std::isfinite(o.base_height_m)) {
     g.base_row = cols.row_of(o.base_height_m - 1e-6 * r);
   } else {
@@ -222,7 +232,27 @@ Ground analyse_columns(const VoxelColumns& cols, const TraverseOptions& o) {
     };
     const int mode = count(g.base_row);
     const int nb = count(g.base_row - 1) >= count(g.base_row + 1) ? g.base_row - 1 : g.base_row + 1;
-    if (20 * count(nb) >= mode) {
+    // A split floor's two rows interleave: most cells of the smaller row touch the larger one
+    // (80-95 % on the simulated café and test halls). A real surface one voxel up (a ramp's
+    // first row, a low step) is a strip or patch that touches it only along its edge (< 25 %).
+    int touching = 0;
+    for (int y = 0; y < g.h; ++y) {
+      for (int x = 0; x < g.w; ++x) {
+        const std::size_t i = g.at(x, y);
+        if (g.kind[i] != Kind::kGround || g.row[i] != nb) continue;
+        for (std::size_t k = 0; k < 4; ++k) {
+          const int xx = x + kNbr8[k].dx;
+          const int yy = y + kNbr8[k].dy;
+          if (!g.inside(xx, yy)) continue;
+          const std::size_t j = g.at(xx, yy);
+          if (g.kind[j] == Kind::kGround && g.row[j] == g.base_row) {
+            ++touching;
+            break;
+          }
+        }
+      }
+    }
+    if (20 * count(nb) >= mode && 2 * touching >= count(nb)) {
       const int lower = std::min(nb, g.base_row);
       const int upper = std::max(nb, g.base_row);
       for (std::size_t i = 0; i < n; ++i) {
@@ -231,13 +261,6 @@ Ground analyse_columns(const VoxelColumns& cols, const TraverseOptions& o) {
       histogram[static_cast<std::size_t>(upper)] += histogram[static_cast<std::size_t>(lower)];
       histogram[static_cast<std::size_t>(lower)] = 0;
       g.base_row = upper;
-    }
-  }
-  if (std::getenv("DEV_DEBUG") != nullptr) {
-    for (int z = 0; z < rows; ++z) {
-      if (histogram[static_cast<std::size_t>(z)] > 0) {
-        std::fprintf(stderr, "row %d (%.3f): %d\n", z, cols.row_bottom_m(z), histogram[static_cast<std::size_t>(z)]);
-      }
     }
   }
   // The highest ground surface that is more than a few stray columns.
@@ -250,8 +273,8 @@ Ground analyse_columns(const VoxelColumns& cols, const TraverseOptions& o) {
     }
   }
 
-  // 3. Median filter of ground rows (isolated noisy columns), then fill single unknown holes
-  // inside a surface.
+  // 3. Median filter of ground rows (noisy and isolated columns; not a platform's corners), then
+  // fill single unknown holes inside a surface.
   std::vector<int> filtered = g.row;
   std::vector<Kind> kind2 = g.kind;
   for (int y = 0; y < g.h; ++y) {
@@ -267,7 +290,14 @@ Ground analyse_columns(const VoxelColumns& cols, const TraverseOptions& o) {
         }
       }
       if (g.kind[i] == Kind::kGround && k >= 5) {
-        filtered[i] = median_of(v, k);
+        const int own = g.row[i];
+        const int agree = static_cast<int>(
+            std::count_if(v.begin(), v.begin() + k,
+                          [&](int z) { return std::abs(z - own) <= g.step_rows; }));
+        const int med = median_of(v, k);
+        // Small corrections (noise) always; a move across a step only for an isolated spike,
+        // not for the convex corner of a platform (itself and 3 neighbours at its height).
+        if (std::abs(med - own) <= g.step_rows || agree < 4) filtered[i] = med;
       } else if (g.kind[i] == Kind::kUnknown && k >= 6) {
         filtered[i] = median_of(v, k);
         kind2[i] = Kind::kGround;

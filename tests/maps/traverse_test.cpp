@@ -2,6 +2,7 @@
 #include <octomap/OcTree.h>
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <functional>
 #include <numbers>
@@ -87,6 +88,16 @@ Count count(const TraversableMap& t, double x0, double y0, double x1, double y1,
     }
   }
   return c;
+}
+[[maybe_unused]] void dump(const TraversableMap& t, double x0, double y0, double x1, double y1) {
+  const auto& g = t.grid.geometry();
+  for (double y = y1 - kRes / 2; y > y0; y -= kRes) {
+    for (double x = x0 + kRes / 2; x < x1; x += kRes) {
+      const auto c = g.world_to_cell(x, y);
+      std::putchar(g.contains(c) ? "_.sOXdTnES"[static_cast<int>(t.reason[g.index(c)])] : '?');
+    }
+    std::putchar('\n');
+  }
 }
 bool is_free(std::int8_t v, CellReason) { return v == cell::kFree; }
 bool is_blocked(std::int8_t v, CellReason) { return v == cell::kOccupied; }
@@ -216,7 +227,8 @@ TEST(TraversableMap, DropOffEdgeIsUntraversableOnItsUpperSide) {
   EXPECT_EQ(count(build(low.tree()), 0.5, 0.5, 5.5, 5.5, is_free).fraction(), 1.0);
 }
 
-// Stairs of 0.10-0.18 m rise and 0.30 m run, three steps up to a landing.
+// Stairs of 0.10-0.18 m rise and 0.30 m run: three risers (at x = 3.0, 3.3 and 3.6), the
+// third tread flush with the landing, as the simulator's stairs are built.
 TEST(TraversableMap, StairsAreUntraversableWithTheirTopLanding) {
   for (const double rise : {0.10, 0.14, 0.18}) {
     VoxelBuilder b;
@@ -226,11 +238,17 @@ TEST(TraversableMap, StairsAreUntraversableWithTheirTopLanding) {
       return (std::floor((x - 3.0) / 0.3) + 1) * rise;
     });
     const auto t = build(b.tree());
-    // The treads (3.0 .. 3.6) and the landing's first 0.3 m.
+    // The treads between risers (3.0 .. 3.6), and the landing's stair_top_band_m (0.35 m) from
+    // the top riser.
     EXPECT_EQ(count(t, 3.0, 0.3, 3.6, 3.7, is_blocked).fraction(), 1.0) << rise;
-    EXPECT_EQ(count(t, 3.9, 0.3, 4.2, 3.7, is_blocked).fraction(), 1.0) << rise;
+    EXPECT_EQ(count(t, 3.6, 0.3, 3.95, 3.7, is_blocked).fraction(), 1.0) << rise;
+    EXPECT_EQ(count(t, 3.0, 0.3, 3.6, 3.7,
+                    [](std::int8_t, CellReason r) { return r == CellReason::kStairs; })
+                  .fraction(),
+              1.0)
+        << rise;
     // The landing beyond the stair-top band, and the floor in front, are free.
-    EXPECT_EQ(count(t, 4.3, 0.3, 7.5, 3.7, is_free).fraction(), 1.0) << rise;
+    EXPECT_EQ(count(t, 4.1, 0.3, 7.5, 3.7, is_free).fraction(), 1.0) << rise;
     EXPECT_EQ(count(t, 0.5, 0.3, 2.95, 3.7, is_free).fraction(), 1.0) << rise;
   }
 }
