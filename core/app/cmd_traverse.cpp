@@ -79,7 +79,11 @@ int run_traverse(const TraverseArgs& a) {
 
   std::error_code ec;
   fs::create_directories(a.out, ec);
-  if (ec) throw InputError(a.out + ": cannot create directory (" + ec.message() + ")");
+  if (ec) {
+    std::fprintf(stderr, "incline traverse: %s: cannot create directory (%s)\n", a.out.c_str(),
+                 ec.message().c_str());
+    return kExitFailed;
+  }
   const std::string bt = (fs::path(a.out) / "octree.bt").string();
   // Re-written rather than copied: the same tree, and --out may name the input's own folder.
   if (fs::weakly_canonical(bt, ec) != fs::weakly_canonical(a.octree, ec)) {

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <limits>
 #include <sstream>
+#include <type_traits>
 #include <cstdlib>
 
 #include "maps/distance/distance_field.h"
@@ -81,6 +82,9 @@ constexpr int kOrtho = 10;  // geodesic distances in tenths of a cell (diagonal 
 constexpr int kDiag = 14;
 constexpr int kGroundGap = 2;  // unknown voxels allowed between a ground voxel and free space
 constexpr std::size_t kMinSlopeCells = 20;  // 0.05 m² at 0.05 m
+// The gentlest slope a level band can belong to (at d = 0.05 m one level spans 1.4 m); a 4°
+// ramp's levels are 0.72 m wide.
+constexpr double kMinSlopeRad = 2.0 * std::numbers::pi / 180.0;
 
 enum class Kind : std::uint8_t { kUnknown, kGround, kObstacle, kFace };
 
@@ -370,7 +374,8 @@ Ground analyse_columns(const VoxelColumns& cols, const TraverseOptions& o) {
 }
 
 // Multi-source geodesic distance over ground cells (Dial's algorithm, weights 10/14), moving
-// only between cells on one surface (no step) and only into cells where allowed(i).
+// only between cells on one surface (no step) and only into cells where allowed(j) (or from i
+// into j where allowed(i, j)).
 class Geodesic {
  public:
   explicit Geodesic(const Ground& g) : g_(g), dist_(static_cast<std::size_t>(g.w * g.h), kInf) {}
@@ -401,7 +406,12 @@ class Geodesic {
           const Nbr& nb = kNbr8[k];
           const std::size_t j = g_.at(x + nb.dx, y + nb.dy);
           const int nd = d + nb.w;
-          if (nd >= dist_[j] || nd > max_dist || !allowed(j)) continue;
+          if (nd >= dist_[j] || nd > max_dist) continue;
+          if constexpr (std::is_invocable_v<Allowed, std::size_t, std::size_t>) {
+            if (!allowed(i, j)) continue;
+          } else {
+            if (!allowed(j)) continue;
+          }
           if (dist_[j] == kInf) touched_.push_back(j);
           dist_[j] = nd;
           buckets_[static_cast<std::size_t>(nd % kBuckets)].push_back(j);
@@ -473,7 +483,11 @@ struct Classifier {
   }
 
   [[nodiscard]] std::size_t size() const { return g.kind.size(); }
-  [[nodiscard]] int level(std::size_t i) const { return floor_div(g.row[i] - g.base_row, m); }
+  // The floor is the lowest surface of the storey: a patch of it one row lower (a surface on a
+  // voxel boundary, seen at a grazing angle) is floor, not a contour.
+  [[nodiscard]] int level(std::size_t i) const {
+    return std::max(0, floor_div(g.row[i] - g.base_row, m));
+  }
   void cell_xy(std::size_t i, int& x, int& y) const {
     x = static_cast<int>(i % static_cast<std::size_t>(g.w));
     y = static_cast<int>(i / static_cast<std::size_t>(g.w));
@@ -498,6 +512,36 @@ struct Classifier {
     std::vector<std::size_t> seeds_lo;
     std::vector<std::size_t> seeds_hi;
     std::vector<std::uint8_t> seeded(n, 0);
+    // A cell is on a slope only if its own level's band is: the band between the nearest lower
+    // and the nearest higher level through it is at most kMaxLevelRun·d/tan(kMinSlope) wide. A
+    // plateau (a platform top split between two voxel rows, the far part one row higher) is
+    // one level wide over metres, and a stack through it would average its few centimetres
+    // with the ramp below into a "gentle slope" across the whole platform.
+    std::vector<std::uint8_t> on_slope(n, 0);
+    {
+      for (std::size_t i = 0; i < n; ++i) {
+        if (!g.ground(i)) continue;
+        int x = 0;
+        int y = 0;
+        cell_xy(i, x, y);
+        for (const Nbr& nb : kNbr8) {
+          if (!g.inside(x + nb.dx, y + nb.dy)) continue;
+          const std::size_t j = g.at(x + nb.dx, y + nb.dy);
+          if (!g.joined(i, j)) continue;
+          if (level(j) < level(i)) seeds_lo.push_back(i);
+          if (level(j) > level(i)) seeds_hi.push_back(i);
+        }
+      }
+      const int band = static_cast<int>(std::ceil(d / std::tan(kMinSlopeRad) / r)) * kOrtho;
+      const auto same_level = [&](std::size_t i, std::size_t j) { return level(i) == level(j); };
+      const auto& dl = below.run(seeds_lo, band, same_level);
+      const auto& dh = above.run(seeds_hi, band, same_level);
+      for (std::size_t i = 0; i < n; ++i) {
+        if (dl[i] != kInf && dh[i] != kInf && dl[i] + dh[i] <= band) on_slope[i] = 1;
+      }
+      seeds_lo.clear();
+      seeds_hi.clear();
+    }
     for (int L = lmin + 1; L + span <= lmax; ++L) {
       const int top = L + span;  // contour of the stack's top layer
       const auto in_band = [&](std::size_t i) {
@@ -534,6 +578,7 @@ struct Classifier {
       const double rise = span * d;
       for (std::size_t i = 0; i < n; ++i) {
         if (dlo[i] == kInf || dhi[i] == kInf || !g.ground(i) || !in_band(i)) continue;
+        if (on_slope[i] == 0) continue;
         if (dlo[i] + dhi[i] > max_dist) continue;
         // Centre-to-centre distance between the last cell below and the first above the stack,
         // minus one cell: the contours run between cells.

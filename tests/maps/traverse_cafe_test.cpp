@@ -4,7 +4,14 @@
 
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
+
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
 
 #include "drivers/sim/world.h"
 #include "maps/octree/octree_map.h"
@@ -14,6 +21,8 @@
 
 namespace incline::maps {
 namespace {
+
+namespace fs = std::filesystem;
 
 void print(const char* method, const TraverseScore& s) {
   std::printf(
@@ -54,6 +63,35 @@ TEST(CafeEndToEnd, TraversableMapMeetsTheTargets) {
   auto h = build_traversable_map(map.tree(), o);
   ASSERT_TRUE(h) << h.error();
   print("heightmap", score_traversable_map(h->grid, *world, o.theta_rad));
+
+  // The same octree through `incline traverse --score --json`: the keys, the same
+  // figures as the library's.
+  const fs::path dir = fs::temp_directory_path() / "incline_traverse_cafe_test";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string bt = (dir / "cafe.bt").string();
+  ASSERT_TRUE(map.save_bt(bt));
+  const std::string out = (dir / "stdout.json").string();
+  const std::string cmd = std::string(INCLINE_BINARY) + " traverse " + bt + " --out " +
+                          (dir / "map").string() + " --score " +
+                          testing::source_path("config/worlds/cafe.yaml") + " --json >" + out +
+                          " 2>" + (dir / "stderr.txt").string();
+  const int status = std::system(cmd.c_str());
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << cmd;
+  std::ifstream in(out);
+  const auto j = nlohmann::json::parse(in);
+  EXPECT_DOUBLE_EQ(j.at("observed").get<double>(), s.observed);
+  EXPECT_DOUBLE_EQ(j.at("stairs_untraversable").get<double>(), s.stairs_untraversable.fraction());
+  EXPECT_DOUBLE_EQ(j.at("ramp_traversable").get<double>(), s.ramp_traversable.fraction());
+  EXPECT_DOUBLE_EQ(j.at("ramp_edges_occupied").get<double>(), s.ramp_edges_occupied.fraction());
+  EXPECT_TRUE(j.contains("steep_untraversable"));  // the café has no steep ramp: null
+  EXPECT_DOUBLE_EQ(j.at("floor_free").get<double>(), s.floor_free.fraction());
+  EXPECT_DOUBLE_EQ(j.at("obstacles_occupied").get<double>(), s.obstacles_occupied.fraction());
+  for (const char* f : {"octree.bt", "traversable.pgm", "traversable.yaml", "layer_0.yaml",
+                        "layer_7.yaml", "map.png"}) {
+    EXPECT_TRUE(fs::exists(dir / "map" / f)) << f;
+  }
+  fs::remove_all(dir);
 }
 
 }  // namespace

@@ -3,6 +3,9 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <cctype>
+#include "drivers/sim/world_truth.h"
 #include <filesystem>
 #include <functional>
 #include <numbers>
@@ -353,6 +356,41 @@ Mapped map_world(const sim::World& w, const std::vector<Eigen::Vector2d>& route,
   EXPECT_TRUE(t) << t.error();
   if (t) m.t = std::move(*t);
   m.score = score_traversable_map(m.t.grid, w, o.theta_rad);
+  if (std::getenv("DEV_DUMP") != nullptr) {
+    sim::TruthOptions to;
+    const auto truth = sim::rasterize_truth(w, to);
+    const auto& tg = truth.geometry;
+    for (int y = tg.height - 1; y >= 0; y -= 2) {
+      for (int x = 0; x < tg.width; x += 2) {
+        double wx, wy;
+        tg.cell_to_world({x, y}, wx, wy);
+        const auto c = truth.classes[tg.index({x, y})];
+        const std::int8_t v = m.t.grid.get(m.t.grid.geometry().world_to_cell(wx, wy), -1);
+        const bool want_free = c == sim::TruthClass::kFloor || c == sim::TruthClass::kPlatform ||
+                               c == sim::TruthClass::kRamp;
+        char ch = "fprestod"[static_cast<int>(c)];
+        if (v < 0) ch = ' ';
+        else if ((v >= 50) == want_free) {
+          const auto mc = m.t.grid.geometry().world_to_cell(wx, wy);
+          ch = "_.sOXdTnES"[static_cast<int>(m.t.reason[m.t.grid.geometry().index(mc)])];
+        } else {
+          ch = '.';
+        }
+        bool near = false;
+        for (int dy = -2; dy <= 2; ++dy)
+          for (int dx = -2; dx <= 2; ++dx)
+            if (tg.contains({x + dx, y + dy}) && truth.classes[tg.index({x + dx, y + dy})] != c)
+              near = true;
+        if (near && ch != ' ') ch = ',';
+        if (std::getenv("DEV_DUMP")[0] == '2') {
+          const float hh = m.t.ground.height_at(wx, wy);
+          ch = std::isnan(hh) ? ' ' : static_cast<char>('0' + std::clamp(static_cast<int>(std::lround((static_cast<double>(hh) + 0.025) / 0.05)), 0, 9));
+        }
+        std::putchar(ch);
+      }
+      std::putchar('\n');
+    }
+  }
   return m;
 }
 
