@@ -37,6 +37,10 @@ std::string OctreeMapOptions::validate() const {
       free_space_margin_m > max_range_m) {
     return "free_space_margin_m must be in [0, max_range_m]";
   }
+  if (!std::isfinite(grazing_margin_max_m) || grazing_margin_max_m < 0.0 ||
+      grazing_margin_max_m > max_range_m) {
+    return "grazing_margin_max_m must be in [0, max_range_m]";
+  }
   if (max_points_per_frame == 0 || max_points_per_frame > 4'000'000) {
     return "max_points_per_frame must be in [1, 4e6]";
   }

@@ -51,6 +51,11 @@ struct OctreeMapOptions {
   /// table top seen from below at 5°) runs inside that surface's voxel row for r / tan(5°) before
   /// its endpoint and would clear it; a margin keeps such surfaces.
   double free_space_margin_m = 0.3;
+  /// ... widened to the length the ray runs within one voxel row of height before its endpoint,
+  /// resolution / |sin(elevation)|, when that is between free_space_margin_m and this: a ray
+  /// rising at 5° to a table's underside runs 0.57 m inside the row below it. Flatter rays keep
+  /// the fixed margin (they clear the free space at sensor height). 0 = the fixed margin only.
+  double grazing_margin_max_m = 0.8;
   std::size_t max_points_per_frame = 320 * 240;  ///< scratch sizing (points after decimation)
 
   /// Empty when valid, otherwise the first bad field and why.
@@ -65,6 +70,7 @@ struct OctreeMapOptions {
     OctreeMapOptions o;
     o.endpoints = Endpoints::kVoxelCentre;
     o.free_space_margin_m = 0.0;
+    o.grazing_margin_max_m = 0.0;
     return o;
   }
 };

@@ -176,7 +176,12 @@ void ScanIntegrator::cast_ray(const double origin[3], const int origin_local[3],
   }
   const double len = static_cast<double>(length);
   // Voxels entered at or beyond this distance get no miss (free_space_margin_m).
-  const double clear_to = end_occupied ? len - options_.free_space_margin_m : len;
+  double margin = options_.free_space_margin_m;
+  const double sin_elevation = std::fabs(static_cast<double>(dir[2]));  // dir is a unit vector
+  if (sin_elevation * options_.grazing_margin_max_m >= resolution_) {
+    margin = std::max(margin, resolution_ / sin_elevation);
+  }
+  const double clear_to = end_occupied ? len - margin : len;
   // Walk a linear index into the box instead of the key (one add per step); the loop is
   // OctoMap's, with the minimum of tMax computed once per step for both uses.
   const auto sside = static_cast<std::ptrdiff_t>(side);

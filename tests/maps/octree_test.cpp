@@ -1,4 +1,6 @@
 #include <gtest/gtest.h>
+
+#include <numbers>
 #include <octomap/OcTree.h>
 
 #include <atomic>
@@ -105,6 +107,10 @@ TEST(OctreeMapOptions, ValidatesEveryField) {
   EXPECT_TRUE(bad([](auto& o) { o.max_range_m = 0.0; }));
   EXPECT_TRUE(bad([](auto& o) { o.max_range_m = 40.0; }));  // 800 voxels of scratch per axis
   EXPECT_TRUE(bad([](auto& o) { o.max_points_per_frame = 0; }));
+  EXPECT_TRUE(bad([](auto& o) { o.free_space_margin_m = -0.1; }));
+  EXPECT_TRUE(bad([](auto& o) { o.grazing_margin_max_m = -0.1; }));
+  EXPECT_TRUE(bad([](auto& o) { o.grazing_margin_max_m = 5.0; }));  // > max range
+  EXPECT_FALSE(bad([](auto& o) { o.grazing_margin_max_m = 0.0; }));
   EXPECT_THROW(OctreeMap(OctreeMapOptions{.resolution_m = -1.0}), std::invalid_argument);
 }
 
@@ -202,6 +208,35 @@ TEST(OctreeMap, HitMissClampAndThresholdBothSides) {
   const auto* f = m.tree().search(0.5, 0.0, 0.0);
   ASSERT_NE(f, nullptr);
   EXPECT_LT(f->getOccupancy(), 0.5);
+}
+
+// A ray rising at elevation e keeps its misses off the last resolution / sin(e) before its
+// endpoint when that is within grazing_margin_max_m (0.05 / sin(5°) = 0.57 m), the fixed
+// free_space_margin_m otherwise (flat rays, steep rays).
+TEST(OctreeMap, GrazingMarginBothSides) {
+  const auto free_at = [](double elevation_deg, double back_m) {
+    OctreeMap m;  // defaults: margin 0.3 m, grazing up to 0.8 m
+    const double e = elevation_deg * std::numbers::pi / 180.0;
+    const Eigen::Vector3f o(0.01f, 0.01f, 0.01f);
+    const float len = 3.0f;
+    const Eigen::Vector3f dir(static_cast<float>(std::cos(e)), 0.0f,
+                              static_cast<float>(std::sin(e)));
+    const Eigen::Vector3f end = o + len * dir;
+    const std::vector<CloudPoint> one = {{end.x(), end.y(), end.z()}};
+    m.insert(one, o);
+    const Eigen::Vector3f q = o + (len - static_cast<float>(back_m)) * dir;
+    const auto* n = m.tree().search(q.x(), q.y(), q.z());
+    return n != nullptr && !m.tree().isNodeOccupied(n);
+  };
+  // 5°: 0.57 m protected; cleared beyond.
+  EXPECT_FALSE(free_at(5.0, 0.45));
+  EXPECT_TRUE(free_at(5.0, 0.75));
+  // 1° (0.05 / sin 1° = 2.9 m > 0.8 m): the fixed 0.3 m only.
+  EXPECT_FALSE(free_at(1.0, 0.2));
+  EXPECT_TRUE(free_at(1.0, 0.45));
+  // 45° (0.07 m < 0.3 m): the fixed margin.
+  EXPECT_FALSE(free_at(45.0, 0.2));
+  EXPECT_TRUE(free_at(45.0, 0.45));
 }
 
 TEST(OctreeMap, RejectsBadFramesWithDistinctStatuses) {
