@@ -62,8 +62,8 @@ int run_traverse(const TraverseArgs& a) {
   opt.layers = a.layers;
   opt.layer_spacing_m = a.layer_spacing_m;
   opt.theta_rad = a.theta_deg * std::numbers::pi / 180.0;
-  opt.method = a.method == "heightmap" ? maps::TraverseMethod::kHeightMap
-                                       : maps::TraverseMethod::kLayers;
+  opt.method =
+      a.method == "heightmap" ? maps::TraverseMethod::kHeightMap : maps::TraverseMethod::kLayers;
   if (const auto why = opt.validate(map->tree().getResolution()); !why.empty()) {
     throw InputError(why);
   }
@@ -109,8 +109,7 @@ int run_traverse(const TraverseArgs& a) {
                t.stats.extract_ms);
   std::fprintf(stderr, "  octree: %zu nodes, %.2f MiB\n", map->num_nodes(),
                static_cast<double>(map->memory_bytes()) / (1024.0 * 1024.0));
-  std::fprintf(stderr, "wrote %s/{octree.bt, traversable.*, layer_*.*, map.png}\n",
-               a.out.c_str());
+  std::fprintf(stderr, "wrote %s/{octree.bt, traversable.*, layer_*.*, map.png}\n", a.out.c_str());
 
   nlohmann::json j;
   if (world) {

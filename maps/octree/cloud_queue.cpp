@@ -43,6 +43,8 @@ CloudFrame* CloudQueue::try_pop() noexcept {
   return &frames_[slot];
 }
 
-void CloudQueue::release(CloudFrame* frame) noexcept { free_.try_push(slot_of(frame)); }
+void CloudQueue::release(CloudFrame* frame) noexcept {
+  free_.try_push(slot_of(frame));
+}
 
 }  // namespace incline::maps

@@ -6,12 +6,12 @@
 // nothing is copied or allocated per frame. When the mapper is behind and no slot is free, the
 // producer's frame is dropped and counted, never waited for.
 
-#include <Eigen/Geometry>
-
 #include <atomic>
 #include <cstdint>
 #include <memory>
 #include <span>
+
+#include <Eigen/Geometry>
 
 #include "maps/octree/octree_map.h"
 #include "rt/spsc_queue.h"
@@ -20,19 +20,17 @@ namespace incline::maps {
 
 /// One depth cloud with the pose of its sensor. Lives in a CloudQueue slot.
 struct CloudFrame {
-  std::uint64_t sequence = 0;        ///< producer's frame counter
-  double stamp_s = 0.0;              ///< capture time
+  std::uint64_t sequence = 0;  ///< producer's frame counter
+  double stamp_s = 0.0;        ///< capture time
   Eigen::Isometry3f sensor_in_map = Eigen::Isometry3f::Identity();
-  std::uint32_t count = 0;           ///< points used in `points`
-  std::span<CloudPoint> points;      ///< the slot's buffer (capacity = max_points)
+  std::uint32_t count = 0;       ///< points used in `points`
+  std::span<CloudPoint> points;  ///< the slot's buffer (capacity = max_points)
 
-  [[nodiscard]] std::span<const CloudPoint> cloud() const noexcept {
-    return points.first(count);
-  }
+  [[nodiscard]] std::span<const CloudPoint> cloud() const noexcept { return points.first(count); }
 };
 
 struct CloudQueueOptions {
-  std::uint32_t slots = 4;             ///< frames in flight (producer + queue + mapper)
+  std::uint32_t slots = 4;  ///< frames in flight (producer + queue + mapper)
   std::uint32_t max_points = 320 * 240;
 };
 

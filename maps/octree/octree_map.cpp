@@ -1,13 +1,13 @@
 #include "maps/octree/octree_map.h"
 
-#include <octomap/OcTree.h>
-
 #include <cmath>
 #include <cstring>
 #include <fstream>
 #include <iomanip>
 #include <sstream>
 #include <stdexcept>
+
+#include <octomap/OcTree.h>
 
 #include "maps/octree/scan_integrator.h"
 
@@ -49,10 +49,14 @@ std::string OctreeMapOptions::validate() const {
 
 const char* to_string(InsertStatus s) noexcept {
   switch (s) {
-    case InsertStatus::kOk: return "ok";
-    case InsertStatus::kOriginOutOfMap: return "origin_out_of_map";
-    case InsertStatus::kTooManyPoints: return "too_many_points";
-    case InsertStatus::kBadPose: return "bad_pose";
+    case InsertStatus::kOk:
+      return "ok";
+    case InsertStatus::kOriginOutOfMap:
+      return "origin_out_of_map";
+    case InsertStatus::kTooManyPoints:
+      return "too_many_points";
+    case InsertStatus::kBadPose:
+      return "bad_pose";
   }
   return "?";
 }
@@ -127,11 +131,19 @@ InsertStats OctreeMap::insert(std::span<const CloudPoint> points_sensor,
       *tree_, std::span<const CloudPoint>(transformed_.get(), points_sensor.size()), t);
 }
 
-void OctreeMap::clear() { tree_->clear(); }
+void OctreeMap::clear() {
+  tree_->clear();
+}
 
-std::size_t OctreeMap::memory_bytes() const { return tree_->memoryUsage(); }
-std::size_t OctreeMap::num_nodes() const { return tree_->size(); }
-std::size_t OctreeMap::num_leaves() const { return tree_->getNumLeafNodes(); }
+std::size_t OctreeMap::memory_bytes() const {
+  return tree_->memoryUsage();
+}
+std::size_t OctreeMap::num_nodes() const {
+  return tree_->size();
+}
+std::size_t OctreeMap::num_leaves() const {
+  return tree_->getNumLeafNodes();
+}
 
 namespace {
 
@@ -154,8 +166,8 @@ struct StreamCheck {
 
   bool node(unsigned depth) {
     if (pos + 2 > size) {
-      error = "truncated node stream at byte " + std::to_string(pos) + " of " +
-              std::to_string(size);
+      error =
+          "truncated node stream at byte " + std::to_string(pos) + " of " + std::to_string(size);
       return false;
     }
     const unsigned char a = data[pos];
@@ -176,8 +188,7 @@ struct StreamCheck {
       return false;
     }
     if (n_inner > 0 && depth + 1 >= 16) {
-      error = "node stream deeper than 16 levels at byte " + std::to_string(pos - 2) +
-              " (corrupt)";
+      error = "node stream deeper than 16 levels at byte " + std::to_string(pos - 2) + " (corrupt)";
       return false;
     }
     for (unsigned k = 0; k < n_inner; ++k) {
@@ -193,8 +204,7 @@ core::Expected<void> OctreeMap::save_bt(const std::string& path) const {
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
   if (!out) return fail(path, "cannot open for writing");
   out << kBtHeader << "\n# written by incline\n#\nid " << tree_->getTreeType() << "\nsize "
-      << tree_->size() << "\nres " << std::setprecision(17) << tree_->getResolution()
-      << "\ndata\n";
+      << tree_->size() << "\nres " << std::setprecision(17) << tree_->getResolution() << "\ndata\n";
   tree_->writeBinaryData(out);
   out.flush();
   if (!out) return fail(path, "write failed");
@@ -222,8 +232,8 @@ core::Expected<OctreeMap> load_octree(const std::string& path, const OctreeMapOp
   };
   std::string line;
   if (!next_line(line) || line.rfind(kBtHeader, 0) != 0) {
-    return fail(path, "not an OctoMap .bt file (first line is not \"" + std::string(kBtHeader) +
-                          "\")");
+    return fail(path,
+                "not an OctoMap .bt file (first line is not \"" + std::string(kBtHeader) + "\")");
   }
   std::string id;
   double res = std::nan("");
@@ -266,7 +276,8 @@ core::Expected<OctreeMap> load_octree(const std::string& path, const OctreeMapOp
     return fail(path, m.str());
   }
   if (load_options.expected_resolution_m > 0.0 &&
-      std::abs(res - load_options.expected_resolution_m) > 1e-9 * load_options.expected_resolution_m) {
+      std::abs(res - load_options.expected_resolution_m) >
+          1e-9 * load_options.expected_resolution_m) {
     std::ostringstream m;
     m << "resolution " << res << " m, expected " << load_options.expected_resolution_m << " m";
     return fail(path, m.str());
@@ -279,11 +290,15 @@ core::Expected<OctreeMap> load_octree(const std::string& path, const OctreeMapOp
   }
 
   StreamCheck check{reinterpret_cast<const unsigned char*>(bytes.data()) + pos,
-                    bytes.size() - pos, 0, 1, static_cast<std::uint64_t>(size), {}};
+                    bytes.size() - pos,
+                    0,
+                    1,
+                    static_cast<std::uint64_t>(size),
+                    {}};
   if (!check.node(0)) return fail(path, check.error);
   if (check.nodes != static_cast<std::uint64_t>(size)) {
-    return fail(path, "node stream holds " + std::to_string(check.nodes) +
-                          " nodes, header says " + std::to_string(size) + " (corrupt)");
+    return fail(path, "node stream holds " + std::to_string(check.nodes) + " nodes, header says " +
+                          std::to_string(size) + " (corrupt)");
   }
   if (check.pos != check.size) {
     return fail(path, std::to_string(check.size - check.pos) +

@@ -8,13 +8,13 @@
 //
 // Runs in the map/plan thread. Not real-time safe (the tree allocates nodes as it grows).
 
-#include <Eigen/Geometry>
-
 #include <cstddef>
 #include <cstdint>
 #include <memory>
 #include <span>
 #include <string>
+
+#include <Eigen/Geometry>
 
 #include "core/common/expected.h"
 
@@ -32,13 +32,13 @@ struct CloudPoint {
 };
 
 struct OctreeMapOptions {
-  double resolution_m = 0.05;           ///< voxel edge (the paper: 0.05 m)
-  double occupancy_threshold = 0.7;     ///< a voxel is occupied at or above this (the paper)
-  double prob_hit = 0.7;                ///< inverse sensor model, endpoint voxel
-  double prob_miss = 0.4;               ///< inverse sensor model, voxels the ray crossed
-  double clamp_min = 0.1192;            ///< clamping of the occupancy probability (OctoMap's
-  double clamp_max = 0.971;             ///< defaults), keeps the map able to change
-  double max_range_m = 4.0;             ///< rays are cut here; longer ones clear free space only
+  double resolution_m = 0.05;        ///< voxel edge (the paper: 0.05 m)
+  double occupancy_threshold = 0.7;  ///< a voxel is occupied at or above this (the paper)
+  double prob_hit = 0.7;             ///< inverse sensor model, endpoint voxel
+  double prob_miss = 0.4;            ///< inverse sensor model, voxels the ray crossed
+  double clamp_min = 0.1192;         ///< clamping of the occupancy probability (OctoMap's
+  double clamp_max = 0.971;          ///< defaults), keeps the map able to change
+  double max_range_m = 4.0;          ///< rays are cut here; longer ones clear free space only
   /// Where rays end. kVoxelCentre: endpoints snapped to voxel centres and de-duplicated
   /// (OctoMap's discretize = true); kPoint: one ray per point, to the point (discretize = false);
   /// kPointOncePerVoxel: one ray per endpoint voxel, to the first point that fell in it (the
@@ -78,9 +78,9 @@ struct OctreeMapOptions {
 /// What one insertion did. Counts are of voxels of this frame.
 enum class InsertStatus : std::uint8_t {
   kOk,
-  kOriginOutOfMap,   ///< the sensor origin is outside the octree's addressable cube
-  kTooManyPoints,    ///< more points than max_points_per_frame; nothing inserted
-  kBadPose,          ///< non-finite pose
+  kOriginOutOfMap,  ///< the sensor origin is outside the octree's addressable cube
+  kTooManyPoints,   ///< more points than max_points_per_frame; nothing inserted
+  kBadPose,         ///< non-finite pose
 };
 [[nodiscard]] const char* to_string(InsertStatus s) noexcept;
 
@@ -140,9 +140,9 @@ class OctreeMap {
 };
 
 struct OctreeLoadOptions {
-  double min_resolution_m = 0.01;   ///< a finer octree is not an RGB-D map
-  double max_resolution_m = 0.5;    ///< a coarser one cannot tell a step from a ramp
-  double expected_resolution_m = 0.0;  ///< > 0: the file must have exactly this resolution
+  double min_resolution_m = 0.01;         ///< a finer octree is not an RGB-D map
+  double max_resolution_m = 0.5;          ///< a coarser one cannot tell a step from a ramp
+  double expected_resolution_m = 0.0;     ///< > 0: the file must have exactly this resolution
   std::uint64_t max_nodes = 200'000'000;  ///< refuse absurd trees before allocating them
 };
 

@@ -39,8 +39,7 @@ void OctreeMapper::maybe_keep(const CloudFrame& frame) {
     const Eigen::Isometry3f& last = keyframes_.back().sensor_in_map;
     const Eigen::Isometry3f delta = last.inverse() * frame.sensor_in_map;
     const double moved = static_cast<double>(delta.translation().norm());
-    const double turned =
-        static_cast<double>(Eigen::AngleAxisf(delta.linear()).angle());
+    const double turned = static_cast<double>(Eigen::AngleAxisf(delta.linear()).angle());
     if (moved < options_.keyframe_min_translation_m &&
         turned < options_.keyframe_min_rotation_rad) {
       return;

@@ -6,13 +6,13 @@
 // Not real-time safe (octree insertion allocates tree nodes; keyframes copy clouds). The only
 // calls the producer makes are CloudQueue's, which are real-time safe.
 
-#include <Eigen/Geometry>
-
 #include <cstdint>
 #include <functional>
 #include <optional>
 #include <span>
 #include <vector>
+
+#include <Eigen/Geometry>
 
 #include "maps/octree/cloud_queue.h"
 #include "maps/octree/octree_map.h"
@@ -21,7 +21,7 @@ namespace incline::maps {
 
 struct OctreeMapperOptions {
   OctreeMapOptions map;
-  std::uint32_t max_frames_per_poll = 2;   ///< bounds the time one poll() takes
+  std::uint32_t max_frames_per_poll = 2;  ///< bounds the time one poll() takes
   bool keep_keyframes = true;
   double keyframe_min_translation_m = 0.25;  ///< a new keyframe after this much sensor motion
   double keyframe_min_rotation_rad = 0.26;   ///< ... or this much rotation (15°)
@@ -38,11 +38,11 @@ struct Keyframe {
 
 struct MapperCounters {
   std::uint64_t frames_integrated = 0;
-  std::uint64_t frames_rejected = 0;     ///< insert() returned a failure status
-  std::uint64_t frames_dropped = 0;      ///< the queue's drop count (producer found no slot)
+  std::uint64_t frames_rejected = 0;  ///< insert() returned a failure status
+  std::uint64_t frames_dropped = 0;   ///< the queue's drop count (producer found no slot)
   std::uint64_t points_invalid = 0;
   std::uint64_t keyframes = 0;
-  std::uint64_t keyframes_skipped = 0;   ///< over max_keyframes
+  std::uint64_t keyframes_skipped = 0;  ///< over max_keyframes
   InsertStatus last_failure = InsertStatus::kOk;
 };
 

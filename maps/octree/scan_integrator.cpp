@@ -1,10 +1,10 @@
 #include "maps/octree/scan_integrator.h"
 
-#include <octomap/OcTree.h>
-
 #include <algorithm>
 #include <cmath>
 #include <limits>
+
+#include <octomap/OcTree.h>
 
 namespace incline::maps {
 namespace {
@@ -322,8 +322,8 @@ void ScanIntegrator::sort_touched() {
     const auto z = static_cast<int>(idx % static_cast<std::uint32_t>(side));
     const auto y = static_cast<int>((idx / static_cast<std::uint32_t>(side)) %
                                     static_cast<std::uint32_t>(side));
-    const auto x = static_cast<int>(idx / (static_cast<std::uint32_t>(side) *
-                                           static_cast<std::uint32_t>(side)));
+    const auto x = static_cast<int>(
+        idx / (static_cast<std::uint32_t>(side) * static_cast<std::uint32_t>(side)));
     const auto kx = static_cast<unsigned>(x + box_.min[0]);
     const auto ky = static_cast<unsigned>(y + box_.min[1]);
     const auto kz = static_cast<unsigned>(z + box_.min[2]);
@@ -357,7 +357,8 @@ void ScanIntegrator::apply(octomap::OcTree& tree, InsertStats& /*stats*/) {
     const std::uint64_t m = c >> 1;
     unsigned k[3] = {0, 0, 0};
     for (unsigned level = 0; level < kTreeDepth; ++level) {
-      for (unsigned a = 0; a < 3; ++a) k[a] |= static_cast<unsigned>((m >> (3 * level + a)) & 1u) << level;
+      for (unsigned a = 0; a < 3; ++a)
+        k[a] |= static_cast<unsigned>((m >> (3 * level + a)) & 1u) << level;
     }
     tree.updateNode(octomap::OcTreeKey(static_cast<octomap::key_type>(k[0]),
                                        static_cast<octomap::key_type>(k[1]),

@@ -18,12 +18,12 @@
 // Not real-time safe (the tree allocates nodes); no allocation of its own after construction
 // unless a frame touches more voxels than the reserve (then the touched list grows once).
 
-#include <Eigen/Core>
-
 #include <cstddef>
 #include <cstdint>
 #include <span>
 #include <vector>
+
+#include <Eigen/Core>
 
 #include "maps/octree/octree_map.h"
 
@@ -52,8 +52,8 @@ class ScanIntegrator {
 
   OctreeMapOptions options_;
   double resolution_ = 0.05;
-  int half_extent_ = 0;                 // voxels from the origin voxel to the box edge
-  std::vector<std::uint8_t> grid_;      // per voxel of the frame box: kFree | kOccupied | kEnd
+  int half_extent_ = 0;             // voxels from the origin voxel to the box edge
+  std::vector<std::uint8_t> grid_;  // per voxel of the frame box: kFree | kOccupied | kEnd
   Box box_;
   std::vector<std::uint32_t> touched_;  // local indices of voxels marked this frame
   std::vector<std::uint64_t> codes_;    // Morton code << 1 | occupied, sorted

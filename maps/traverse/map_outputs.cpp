@@ -1,13 +1,13 @@
 #include "maps/traverse/map_outputs.h"
 
-#include <cairo.h>
-
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <system_error>
+
+#include <cairo.h>
 
 #include "maps/grid/map_io.h"
 
@@ -28,16 +28,26 @@ Rgb cell_colour(std::int8_t v) {
 
 Rgb reason_colour(CellReason r) {
   switch (r) {
-    case CellReason::kUnknown: return {0.80, 0.80, 0.80};
-    case CellReason::kFree: return {1.0, 1.0, 1.0};
-    case CellReason::kSlope: return {0.55, 0.85, 0.55};
-    case CellReason::kObstacle: return {0.0, 0.0, 0.0};
-    case CellReason::kSteep: return {0.85, 0.20, 0.20};
-    case CellReason::kStep: return {0.20, 0.35, 0.85};
-    case CellReason::kStairTop: return {0.60, 0.20, 0.75};
-    case CellReason::kNarrowPatch: return {0.95, 0.55, 0.10};
-    case CellReason::kSlopeEdge: return {0.10, 0.55, 0.25};
-    case CellReason::kStairs: return {0.55, 0.30, 0.10};
+    case CellReason::kUnknown:
+      return {0.80, 0.80, 0.80};
+    case CellReason::kFree:
+      return {1.0, 1.0, 1.0};
+    case CellReason::kSlope:
+      return {0.55, 0.85, 0.55};
+    case CellReason::kObstacle:
+      return {0.0, 0.0, 0.0};
+    case CellReason::kSteep:
+      return {0.85, 0.20, 0.20};
+    case CellReason::kStep:
+      return {0.20, 0.35, 0.85};
+    case CellReason::kStairTop:
+      return {0.60, 0.20, 0.75};
+    case CellReason::kNarrowPatch:
+      return {0.95, 0.55, 0.10};
+    case CellReason::kSlopeEdge:
+      return {0.10, 0.55, 0.25};
+    case CellReason::kStairs:
+      return {0.55, 0.30, 0.10};
   }
   return {1, 0, 1};
 }
@@ -50,7 +60,8 @@ void draw_cells(cairo_t* cr, int w, int h, double x0, double y0, double scale, C
   unsigned char* data = cairo_image_surface_get_data(img);
   const int stride = cairo_image_surface_get_stride(img);
   for (int y = 0; y < h; ++y) {
-    auto* row = reinterpret_cast<std::uint32_t*>(data + static_cast<std::ptrdiff_t>(h - 1 - y) * stride);
+    auto* row =
+        reinterpret_cast<std::uint32_t*>(data + static_cast<std::ptrdiff_t>(h - 1 - y) * stride);
     for (int x = 0; x < w; ++x) {
       const Rgb c = colour(static_cast<std::size_t>(y) * static_cast<std::size_t>(w) +
                            static_cast<std::size_t>(x));
@@ -128,9 +139,9 @@ core::Expected<void> write_traverse_png(const TraversableMap& map, const std::st
   draw_cells(cr, w, h, rx, ty, big, [&](std::size_t c) { return reason_colour(map.reason[c]); });
   // Legend of the reasons.
   const std::array<CellReason, 10> all = {
-      CellReason::kFree,     CellReason::kSlope,       CellReason::kObstacle, CellReason::kSteep,
-      CellReason::kStep,     CellReason::kStairs,      CellReason::kStairTop,
-      CellReason::kNarrowPatch, CellReason::kSlopeEdge, CellReason::kUnknown};
+      CellReason::kFree,      CellReason::kSlope,  CellReason::kObstacle, CellReason::kSteep,
+      CellReason::kStep,      CellReason::kStairs, CellReason::kStairTop, CellReason::kNarrowPatch,
+      CellReason::kSlopeEdge, CellReason::kUnknown};
   double lx = rx;
   const double ly = ty + bh + 2 * pad;
   for (CellReason r : all) {

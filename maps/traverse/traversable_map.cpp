@@ -1,15 +1,15 @@
 #include "maps/traverse/traversable_map.h"
 
-#include <octomap/OcTree.h>
-
 #include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <sstream>
 #include <type_traits>
-#include <cstdlib>
+
+#include <octomap/OcTree.h>
 
 #include "maps/distance/distance_field.h"
 #include "maps/traverse/voxel_columns.h"
@@ -18,24 +18,36 @@ namespace incline::maps {
 
 const char* to_string(TraverseMethod m) noexcept {
   switch (m) {
-    case TraverseMethod::kLayers: return "layers";
-    case TraverseMethod::kHeightMap: return "heightmap";
+    case TraverseMethod::kLayers:
+      return "layers";
+    case TraverseMethod::kHeightMap:
+      return "heightmap";
   }
   return "?";
 }
 
 const char* to_string(CellReason r) noexcept {
   switch (r) {
-    case CellReason::kUnknown: return "unknown";
-    case CellReason::kFree: return "free";
-    case CellReason::kSlope: return "slope";
-    case CellReason::kObstacle: return "obstacle";
-    case CellReason::kSteep: return "steep";
-    case CellReason::kStep: return "step";
-    case CellReason::kStairTop: return "stair_top";
-    case CellReason::kNarrowPatch: return "narrow_patch";
-    case CellReason::kStairs: return "stairs";
-    case CellReason::kSlopeEdge: return "slope_edge";
+    case CellReason::kUnknown:
+      return "unknown";
+    case CellReason::kFree:
+      return "free";
+    case CellReason::kSlope:
+      return "slope";
+    case CellReason::kObstacle:
+      return "obstacle";
+    case CellReason::kSteep:
+      return "steep";
+    case CellReason::kStep:
+      return "step";
+    case CellReason::kStairTop:
+      return "stair_top";
+    case CellReason::kNarrowPatch:
+      return "narrow_patch";
+    case CellReason::kStairs:
+      return "stairs";
+    case CellReason::kSlopeEdge:
+      return "slope_edge";
   }
   return "?";
 }
@@ -49,8 +61,8 @@ std::string TraverseOptions::validate(double resolution_m) const {
   }
   if (layer_spacing_m > 0.0 && layer_spacing_m < resolution_m * (1.0 - 1e-9)) {
     std::ostringstream m;
-    m << "layer spacing " << layer_spacing_m << " m is below the octree resolution "
-      << resolution_m << " m";
+    m << "layer spacing " << layer_spacing_m << " m is below the octree resolution " << resolution_m
+      << " m";
     return m.str();
   }
   if (layer_spacing_m > 1.0) return "layer spacing must be <= 1 m";
@@ -229,8 +241,8 @@ Ground analyse_columns(const VoxelColumns& cols, const TraverseOptions& o) {
   if (std::isfinite(o.base_height_m)) {
     g.base_row = cols.row_of(o.base_height_m - 1e-6 * r);
   } else {
-    g.base_row = static_cast<int>(std::max_element(histogram.begin(), histogram.end()) -
-                                  histogram.begin());
+    g.base_row =
+        static_cast<int>(std::max_element(histogram.begin(), histogram.end()) - histogram.begin());
     const auto count = [&](int z) {
       return z >= 0 && z < rows ? histogram[static_cast<std::size_t>(z)] : 0;
     };
@@ -295,9 +307,8 @@ Ground analyse_columns(const VoxelColumns& cols, const TraverseOptions& o) {
       }
       if (g.kind[i] == Kind::kGround && k >= 5) {
         const int own = g.row[i];
-        const int agree = static_cast<int>(
-            std::count_if(v.begin(), v.begin() + k,
-                          [&](int z) { return std::abs(z - own) <= g.step_rows; }));
+        const int agree = static_cast<int>(std::count_if(
+            v.begin(), v.begin() + k, [&](int z) { return std::abs(z - own) <= g.step_rows; }));
         const int med = median_of(v, k);
         // Small corrections (noise) always; a move across a step only for an isolated spike,
         // not for the convex corner of a platform (itself and 3 neighbours at its height).
@@ -316,7 +327,8 @@ Ground analyse_columns(const VoxelColumns& cols, const TraverseOptions& o) {
   // height. Ground higher than max_ground_height_m above the floor is not a storey's surface
   // (the top of a wall's visible face, a shelf): an obstacle too.
   const int robot_rows = static_cast<int>(std::ceil(o.robot_height_m / r - 1e-6));
-  const int ground_cap = g.base_row + static_cast<int>(std::floor(o.max_ground_height_m / r + 1e-6));
+  const int ground_cap =
+      g.base_row + static_cast<int>(std::floor(o.max_ground_height_m / r + 1e-6));
   const int face_lo = std::max(0, g.base_row - g.step_rows);
   const int face_hi = std::min(rows - 1, g.max_row + robot_rows);
   for (std::size_t i = 0; i < n; ++i) {
@@ -431,7 +443,9 @@ class Geodesic {
   std::array<std::vector<std::size_t>, kBuckets> buckets_;
 };
 
-int floor_div(int a, int b) { return a >= 0 ? a / b : -((-a + b - 1) / b); }
+int floor_div(int a, int b) {
+  return a >= 0 ? a / b : -((-a + b - 1) / b);
+}
 
 // Least-squares plane h = a·x + b·y + c over cells; returns (a, b) in metres per metre.
 struct PlaneFit {
@@ -470,15 +484,16 @@ struct Classifier {
   const TraverseOptions& o;
   Ground& g;
   double r;
-  int m;        // layer spacing in voxel rows
-  double d;     // layer spacing, metres
+  int m;     // layer spacing in voxel rows
+  double d;  // layer spacing, metres
   std::vector<CellReason> reason;
   std::vector<float> alpha;  // radians, NaN where no closed stack
   std::vector<float> height;
 
   Classifier(const VoxelColumns& c, const TraverseOptions& opt, Ground& gr)
       : cols(c), o(opt), g(gr), r(c.resolution()) {
-    m = std::max(1, static_cast<int>(std::lround((o.layer_spacing_m > 0 ? o.layer_spacing_m : r) / r)));
+    m = std::max(
+        1, static_cast<int>(std::lround((o.layer_spacing_m > 0 ? o.layer_spacing_m : r) / r)));
     d = m * r;
   }
 
@@ -702,8 +717,8 @@ struct Classifier {
   // a drop-top and a rise-foot of its own surface closer than the footprint's diameter (the
   // robot fits on neither side of such a stair). Bands: step_edge_band_m on the upper side of
   // every drop, stair_top_band_m where the drop lands on a tread (the top of a staircase).
-  void steps(std::vector<std::uint8_t>& tread,
-             std::vector<std::uint8_t>& step, std::vector<std::uint8_t>& stair_top) {
+  void steps(std::vector<std::uint8_t>& tread, std::vector<std::uint8_t>& step,
+             std::vector<std::uint8_t>& stair_top) {
     const std::size_t n = size();
     std::vector<std::uint8_t> drop_top(n, 0);
     std::vector<std::uint8_t> rise_foot(n, 0);
@@ -752,9 +767,8 @@ struct Classifier {
         for (std::size_t i : seeds) {
           if (g.row[i] == z) sub.push_back(i);
         }
-        const auto& dist = geo.run(sub, diameter, [&](std::size_t j) {
-          return std::abs(g.row[j] - z) <= g.step_rows;
-        });
+        const auto& dist = geo.run(
+            sub, diameter, [&](std::size_t j) { return std::abs(g.row[j] - z) <= g.step_rows; });
         for (std::size_t i = 0; i < n; ++i) best[i] = std::min(best[i], dist[i]);
       }
       return best;
@@ -906,8 +920,8 @@ struct Classifier {
           bool lateral = false;
           for (int k = 0; k < 4 && !lateral; ++k) {
             const Nbr& nb = kNbr8[static_cast<std::size_t>(k)];
-            const bool out = !g.inside(x + nb.dx, y + nb.dy) ||
-                             region[g.at(x + nb.dx, y + nb.dy)] != id;
+            const bool out =
+                !g.inside(x + nb.dx, y + nb.dy) || region[g.at(x + nb.dx, y + nb.dy)] != id;
             lateral = out && std::abs(nb.dx * ux + nb.dy * uy) < 0.5;
           }
           if (lateral) edge.push_back(i);

@@ -74,21 +74,21 @@ enum class TraverseMethod : std::uint8_t { kLayers, kHeightMap };
 
 struct TraverseOptions {
   TraverseMethod method = TraverseMethod::kLayers;
-  int layers = 4;                         ///< N: layers per stack (≥ 2)
-  double layer_spacing_m = 0.0;           ///< d; 0 = the octree resolution (the minimum)
+  int layers = 4;                ///< N: layers per stack (≥ 2)
+  double layer_spacing_m = 0.0;  ///< d; 0 = the octree resolution (the minimum)
   double theta_rad = 10.0 * std::numbers::pi / 180.0;  ///< the robot's climbing limit
-  double robot_height_m = 1.0;            ///< obstacles are occupied voxels up to this height
-  double max_step_m = 0.0;                ///< steps above this are cliffs; 0 = one voxel
-  double step_edge_band_m = 0.10;         ///< untraversable band on the upper side of a step
-  double stair_top_band_m = 0.35;         ///< ... at the top of a staircase
-  double slope_edge_band_m = 0.10;        ///< occupied band along a slope's side edges
-  double footprint_radius_m = 0.32;       ///< cliff-bounded patches narrower than this are out
-  double base_height_m = std::nan("");    ///< the floor's height; NaN = the commonest ground
-  double max_ground_height_m = 0.70;      ///< higher "ground" is a wall top or shelf: obstacle
-  double min_z_m = -1.0;                  ///< octree rows looked at: [min_z, max_z] (map frame)
+  double robot_height_m = 1.0;          ///< obstacles are occupied voxels up to this height
+  double max_step_m = 0.0;              ///< steps above this are cliffs; 0 = one voxel
+  double step_edge_band_m = 0.10;       ///< untraversable band on the upper side of a step
+  double stair_top_band_m = 0.35;       ///< ... at the top of a staircase
+  double slope_edge_band_m = 0.10;      ///< occupied band along a slope's side edges
+  double footprint_radius_m = 0.32;     ///< cliff-bounded patches narrower than this are out
+  double base_height_m = std::nan("");  ///< the floor's height; NaN = the commonest ground
+  double max_ground_height_m = 0.70;    ///< higher "ground" is a wall top or shelf: obstacle
+  double min_z_m = -1.0;                ///< octree rows looked at: [min_z, max_z] (map frame)
   double max_z_m = 3.0;
-  double max_slope_search_m = 4.0;        ///< stacks longer than this are flat ground
-  double heightmap_window_m = 0.30;       ///< heightmap: half-size of the plane-fit window
+  double max_slope_search_m = 4.0;   ///< stacks longer than this are flat ground
+  double heightmap_window_m = 0.30;  ///< heightmap: half-size of the plane-fit window
 
   /// Empty when valid (for an octree of resolution `resolution_m`), else the bad field.
   [[nodiscard]] std::string validate(double resolution_m) const;
@@ -150,8 +150,8 @@ struct TraverseStats {
 
 struct TraversableMap {
   TraverseMethod method = TraverseMethod::kLayers;
-  OccupancyGrid grid;              ///< the traversable map: 0 free, 100 untraversable, -1 unknown
-  std::vector<LayerMap> layers;    ///< bottom to top (kLayers only)
+  OccupancyGrid grid;            ///< the traversable map: 0 free, 100 untraversable, -1 unknown
+  std::vector<LayerMap> layers;  ///< bottom to top (kLayers only)
   GroundGrid ground;
   std::vector<CellReason> reason;  ///< per cell, row-major as grid
   TraverseStats stats;

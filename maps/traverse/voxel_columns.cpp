@@ -1,11 +1,11 @@
 #include "maps/traverse/voxel_columns.h"
 
-#include <octomap/OcTree.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <string>
+
+#include <octomap/OcTree.h>
 
 namespace incline::maps {
 

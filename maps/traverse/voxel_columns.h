@@ -28,8 +28,7 @@ class VoxelColumns {
   /// Extracts every voxel of `tree` with z in [min_z_m, max_z_m] over the x-y extent of the
   /// tree's known voxels. Fails on an empty tree or a region above max_voxels.
   static core::Expected<VoxelColumns> extract(const octomap::OcTree& tree, double min_z_m,
-                                              double max_z_m,
-                                              std::size_t max_voxels = 256u << 20);
+                                              double max_z_m, std::size_t max_voxels = 256u << 20);
 
   /// The x-y grid (resolution = the octree's, cell edges on voxel edges).
   [[nodiscard]] const GridGeometry& geometry() const noexcept { return geometry_; }

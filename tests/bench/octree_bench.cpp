@@ -8,15 +8,13 @@
 //
 //   BM_StockOctoMap     octomap::OcTree::insertPointCloud(cloud, origin, 4.0, false, true)
 //   BM_InclineReference OctreeMapOptions::octomap_reference(): the same model, same tree
-//   BM_Incline          the defaults: rays to the points (one per endpoint voxel) and a 0.3 m
-//                       free-space margin before each endpoint (see octree_map.h)
+//   BM_Incline          the defaults: rays to the points (one per endpoint voxel), a 0.3 m
+//                       free-space margin before each endpoint and the grazing margin (see
+//                       octree_map.h)
 //   BM_Agreement        not timed: after the whole sequence, the fraction of the voxels stock
 //                       touched on which each incline mode ends in the same occupied / free /
 //                       unknown state, and the octree's memory
 // Counters: "frame" = CPU seconds per frame (the number to compare), voxels updated per frame.
-
-#include <benchmark/benchmark.h>
-#include <octomap/OcTree.h>
 
 #include <cstdio>
 #include <cstdlib>
@@ -24,8 +22,12 @@
 #include <string>
 #include <vector>
 
+#include <benchmark/benchmark.h>
+#include <octomap/OcTree.h>
+
 #include "drivers/sim/world.h"
 #include "maps/octree/octree_map.h"
+
 #include "tests/maps/octree_sim_frames.h"
 
 namespace {
@@ -114,8 +116,12 @@ void run_incline(benchmark::State& state, bool reference) {
       voxels / (static_cast<double>(state.iterations()) * static_cast<double>(fs.size()));
 }
 
-void BM_Incline(benchmark::State& state) { run_incline(state, false); }
-void BM_InclineReference(benchmark::State& state) { run_incline(state, true); }
+void BM_Incline(benchmark::State& state) {
+  run_incline(state, false);
+}
+void BM_InclineReference(benchmark::State& state) {
+  run_incline(state, true);
+}
 
 void BM_StockOctoMap(benchmark::State& state) {
   const int width = static_cast<int>(state.range(0));
@@ -129,8 +135,8 @@ void BM_StockOctoMap(benchmark::State& state) {
     state.ResumeTiming();
     for (const auto& f : fs) {
       const auto& t = f.pose.translation();
-      tree->insertPointCloud(f.cloud, octomap::point3d(t.x(), t.y(), t.z()), opt.max_range_m,
-                             false, true);
+      tree->insertPointCloud(f.cloud, octomap::point3d(t.x(), t.y(), t.z()), opt.max_range_m, false,
+                             true);
     }
   }
   per_frame(state, fs.size());
@@ -173,8 +179,7 @@ void BM_Agreement(benchmark::State& state) {
     state.counters["agree_reference"] = same_ref / n;
     state.counters["agree_default"] = same_fast / n;
     state.counters["touched"] = n;
-    state.counters["octree_MiB"] =
-        static_cast<double>(fast.memory_bytes()) / (1024.0 * 1024.0);
+    state.counters["octree_MiB"] = static_cast<double>(fast.memory_bytes()) / (1024.0 * 1024.0);
     state.counters["stock_MiB"] = static_cast<double>(stock.memoryUsage()) / (1024.0 * 1024.0);
   }
 }

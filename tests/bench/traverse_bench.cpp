@@ -7,15 +7,16 @@
 // Counters: extract_ms (octree -> dense voxel columns) and classify_ms of the last run (wall
 // time inside the call); octree nodes and MiB; map cells.
 
-#include <benchmark/benchmark.h>
-
 #include <cstdio>
 #include <cstdlib>
 #include <memory>
 
+#include <benchmark/benchmark.h>
+
 #include "drivers/sim/world.h"
 #include "maps/octree/octree_map.h"
 #include "maps/traverse/traversable_map.h"
+
 #include "tests/maps/octree_sim_frames.h"
 
 namespace {

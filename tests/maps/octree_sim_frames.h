@@ -6,8 +6,6 @@
 // mapping tour with true poses sees them. Also small worlds built in code for the synthetic
 // test set (ramps, stairs, tables, drop-offs).
 
-#include <Eigen/Geometry>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -15,6 +13,8 @@
 #include <string>
 #include <variant>
 #include <vector>
+
+#include <Eigen/Geometry>
 
 #include "drivers/sim/depth_model.h"
 #include "drivers/sim/frames.h"
@@ -70,7 +70,7 @@ class SimRenderer {
 
   [[nodiscard]] SimFrame render(const RoutePose& p, std::uint64_t seed) const {
     const auto contact = terrain_.contact({p.x, p.y, p.yaw});
-    const drivers::sim::Pose3D body{p.x, p.y, contact.z_m, contact.roll_rad, contact.pitch_rad,
+    const drivers::sim::Pose3D body{p.x,  p.y, contact.z_m, contact.roll_rad, contact.pitch_rad,
                                     p.yaw};
     const Eigen::Isometry3d world_T_base = body.isometry();
     std::vector<Eigen::Vector3f> pts(static_cast<std::size_t>(model_.intrinsics().width_px) *
@@ -100,8 +100,8 @@ class SimRenderer {
 
 /// The café mapping route (../shared/spec/tasks-and-reports.md, config/tasks/mapping_tour.yaml).
 inline std::vector<Eigen::Vector2d> cafe_route() {
-  return {{1, 1}, {7, 1}, {10.6, 3.0}, {10.6, 4.2}, {7, 5}, {3, 9.2}, {8.5, 9.2}, {11.5, 8},
-          {11.5, 6.6}};
+  return {{1, 1},   {7, 1},     {10.6, 3.0}, {10.6, 4.2}, {7, 5},
+          {3, 9.2}, {8.5, 9.2}, {11.5, 8},   {11.5, 6.6}};
 }
 
 inline std::string source_path(const std::string& rel) {

@@ -1,19 +1,19 @@
-#include <gtest/gtest.h>
-
-#include <numbers>
-#include <octomap/OcTree.h>
-
 #include <atomic>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <numbers>
 #include <random>
 #include <thread>
+
+#include <gtest/gtest.h>
+#include <octomap/OcTree.h>
 
 #include "maps/octree/cloud_queue.h"
 #include "maps/octree/octree_map.h"
 #include "maps/octree/octree_mapper.h"
 #include "maps/octree/scan_integrator.h"
+
 #include "tests/maps/octree_sim_frames.h"
 
 namespace incline::maps {
@@ -27,8 +27,7 @@ sim::World room_world() {
   sim::World w = testing::hall(8.0, 8.0);
   w.primitives.push_back(testing::prim("wall", sim::Box{{5.0, 1.0, 0}, {5.2, 7.0, 2.5}, 0}));
   w.primitives.push_back(testing::prim("box", sim::Box{{3.5, 4.5, 0}, {4.0, 5.0, 0.4}, 0}));
-  w.primitives.push_back(
-      testing::prim("ramp", sim::Ramp{{3.0, 2.5}, {4.8, 2.5}, 1.0, 0.0, 0.3}));
+  w.primitives.push_back(testing::prim("ramp", sim::Ramp{{3.0, 2.5}, {4.8, 2.5}, 1.0, 0.0, 0.3}));
   w.primitives.push_back(
       testing::prim("table", sim::Table{{4.0, 5.8}, 0.8, 0.8, 0.75, 0.04, 0.03}));
   return w;
@@ -128,7 +127,7 @@ TEST(ScanIntegrator, MatchesStockOctoMapOnASequenceOfFrames) {
   octomap::OcTree stock(opt.resolution_m);
   set_probs(stock, opt);
   octomap::KeySet all;
-  const double poses[][3] = {{2, 4, 0}, {2.1, 4.05, 0.1}, {2.2, 3.9, -0.3},
+  const double poses[][3] = {{2, 4, 0},       {2.1, 4.05, 0.1}, {2.2, 3.9, -0.3},
                              {2.3, 4.3, 0.5}, {2.0, 4.0, 0.02}, {2.5, 3.5, -0.6}};
   std::uint64_t seed = 7;
   for (const auto& q : poses) {
@@ -173,13 +172,13 @@ TEST(ScanIntegrator, MaxRangeCutsRaysAndMarksNoEndpoint) {
   EXPECT_TRUE(m.tree().isNodeOccupied(near_end));
   EXPECT_EQ(m.tree().search(3.0, 0.5, 0.0), nullptr);  // beyond max range: untouched
   // Free up to ~2 m along the long ray, nothing beyond.
-  const auto* cleared = m.tree().search(1.9 * 3.0 / std::hypot(3.0, 0.5),
-                                        1.9 * 0.5 / std::hypot(3.0, 0.5), 0.0);
+  const auto* cleared =
+      m.tree().search(1.9 * 3.0 / std::hypot(3.0, 0.5), 1.9 * 0.5 / std::hypot(3.0, 0.5), 0.0);
   ASSERT_NE(cleared, nullptr);
   EXPECT_FALSE(m.tree().isNodeOccupied(cleared));
-  EXPECT_EQ(m.tree().search(2.2 * 3.0 / std::hypot(3.0, 0.5), 2.2 * 0.5 / std::hypot(3.0, 0.5),
-                            0.0),
-            nullptr);
+  EXPECT_EQ(
+      m.tree().search(2.2 * 3.0 / std::hypot(3.0, 0.5), 2.2 * 0.5 / std::hypot(3.0, 0.5), 0.0),
+      nullptr);
 }
 
 // Hit/miss/clamping/threshold are configurable and act as the log-odds model says: with
@@ -413,7 +412,8 @@ TEST(OctreeMapper, ThreadedHandOffCountsEveryFrame) {
       if (f == nullptr) continue;
       f->sequence = static_cast<std::uint64_t>(i);
       f->sensor_in_map = Eigen::Isometry3f::Identity();
-      f->sensor_in_map.translation() = Eigen::Vector3f(0.01f * static_cast<float>(i % 50), 0.f, 0.5f);
+      f->sensor_in_map.translation() =
+          Eigen::Vector3f(0.01f * static_cast<float>(i % 50), 0.f, 0.5f);
       f->count = 100;
       for (std::uint32_t k = 0; k < f->count; ++k) {
         f->points[k] = {2.0f, -1.0f + 0.02f * static_cast<float>(k), -0.5f};

@@ -2,21 +2,21 @@
 // tour with true poses -> octree -> layers -> traversable map, scored against the world's truth
 // with the targets. Labelled slow (a few hundred frames).
 
-#include <gtest/gtest.h>
-
-#include <sys/wait.h>
-
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <nlohmann/json.hpp>
 #include <string>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+#include <sys/wait.h>
 
 #include "drivers/sim/world.h"
 #include "maps/octree/octree_map.h"
 #include "maps/traverse/traversable_map.h"
 #include "maps/traverse/traverse_score.h"
+
 #include "tests/maps/octree_sim_frames.h"
 
 namespace incline::maps {

@@ -2,17 +2,17 @@
 // --method, --json, and exit 2 with one line naming the file on a corrupt, truncated, empty or
 // wrong-resolution octree and on bad options.
 
-#include <gtest/gtest.h>
-#include <octomap/OcTree.h>
-#include <sys/wait.h>
-
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
-#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+#include <octomap/OcTree.h>
+#include <sys/wait.h>
 
 #include "maps/grid/map_io.h"
 #include "maps/octree/octree_map.h"
@@ -85,8 +85,8 @@ class TraverseCliTest : public ::testing::Test {
 TEST_F(TraverseCliTest, HelpListsTheOptions) {
   const auto r = run("--help");
   EXPECT_EQ(r.exit_code, 0);
-  for (const char* opt : {"--out", "--layers", "--layer-spacing", "--theta-deg", "--method",
-                          "--score", "--json"}) {
+  for (const char* opt :
+       {"--out", "--layers", "--layer-spacing", "--theta-deg", "--method", "--score", "--json"}) {
     EXPECT_NE(r.out.find(opt), std::string::npos) << opt;
   }
 }

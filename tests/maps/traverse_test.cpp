@@ -1,17 +1,18 @@
-#include <gtest/gtest.h>
-#include <octomap/OcTree.h>
-
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <functional>
 #include <numbers>
 
+#include <gtest/gtest.h>
+#include <octomap/OcTree.h>
+
 #include "maps/grid/map_io.h"
 #include "maps/octree/octree_map.h"
 #include "maps/traverse/map_outputs.h"
 #include "maps/traverse/traversable_map.h"
 #include "maps/traverse/traverse_score.h"
+
 #include "tests/maps/octree_sim_frames.h"
 
 namespace incline::maps {
@@ -46,9 +47,8 @@ class VoxelBuilder {
     }
   }
   void set(double x, double y, double z, bool occupied) {
-    tree_.setNodeValue(x, y, z,
-                       occupied ? tree_.getClampingThresMaxLog() : tree_.getClampingThresMinLog(),
-                       true);
+    tree_.setNodeValue(
+        x, y, z, occupied ? tree_.getClampingThresMaxLog() : tree_.getClampingThresMinLog(), true);
   }
   void box(double x0, double y0, double z0, double x1, double y1, double z1, bool occupied) {
     for (double z = z0 + kRes / 2; z < z1; z += kRes) {
@@ -99,8 +99,12 @@ Count count(const TraversableMap& t, double x0, double y0, double x1, double y1,
     std::putchar('\n');
   }
 }
-bool is_free(std::int8_t v, CellReason) { return v == cell::kFree; }
-bool is_blocked(std::int8_t v, CellReason) { return v == cell::kOccupied; }
+bool is_free(std::int8_t v, CellReason) {
+  return v == cell::kFree;
+}
+bool is_blocked(std::int8_t v, CellReason) {
+  return v == cell::kOccupied;
+}
 
 TraversableMap build(octomap::OcTree& tree, const TraverseOptions& o = {}) {
   auto t = build_traversable_map(tree, o);
@@ -108,7 +112,9 @@ TraversableMap build(octomap::OcTree& tree, const TraverseOptions& o = {}) {
   return t ? std::move(*t) : TraversableMap{};
 }
 
-double flat(double, double) { return 0.0; }
+double flat(double, double) {
+  return 0.0;
+}
 
 // --- voxel-exact rules -------------------------------------------------------------------
 
@@ -155,9 +161,8 @@ TEST(TraversableMap, FlatFloorIsFreeAndUnobservedStaysUnknown) {
 VoxelBuilder ramp(double deg, double height = 0.6) {
   VoxelBuilder b;
   const double len = height / std::tan(deg * kDeg);
-  b.ground(0, 0, 4 + len + 3, 3, [=](double x, double) {
-    return std::clamp((x - 4.0) / len, 0.0, 1.0) * height;
-  });
+  b.ground(0, 0, 4 + len + 3, 3,
+           [=](double x, double) { return std::clamp((x - 4.0) / len, 0.0, 1.0) * height; });
   return b;
 }
 
@@ -183,8 +188,7 @@ TEST(TraversableMap, SlopeBelowThetaIsTraversableAtOrAboveIsNot) {
   EXPECT_GE(count(build(b12.tree(), o), 4.3, 0.3, 4 + l12 - 0.3, 2.7, is_free).fraction(), 0.97);
   auto b15 = ramp(15.0);
   const double l15 = 0.6 / std::tan(15.0 * kDeg);
-  EXPECT_GE(count(build(b15.tree(), o), 4.3, 0.3, 4 + l15 - 0.3, 2.7, is_blocked).fraction(),
-            0.97);
+  EXPECT_GE(count(build(b15.tree(), o), 4.3, 0.3, 4 + l15 - 0.3, 2.7, is_blocked).fraction(), 0.97);
 }
 
 TEST(TraversableMap, SlopeSideEdgesAreOccupiedDownToTheFoot) {
@@ -193,9 +197,9 @@ TEST(TraversableMap, SlopeSideEdgesAreOccupiedDownToTheFoot) {
   VoxelBuilder b;
   const double len = 0.36 / std::tan(4.76 * kDeg);
   b.ground(0, 0, 4 + len + 3, 4, [=](double x, double y) {
-    if (x >= 4 + len) return 0.36;                                 // the platform
-    if (x < 4 || y < 1.4 || y >= 2.6) return 0.0;                  // floor
-    return (x - 4.0) / len * 0.36;                                 // the ramp
+    if (x >= 4 + len) return 0.36;                 // the platform
+    if (x < 4 || y < 1.4 || y >= 2.6) return 0.0;  // floor
+    return (x - 4.0) / len * 0.36;                 // the ramp
   });
   const auto t = build(b.tree());
   const auto edge = [](std::int8_t v, CellReason) { return v == cell::kOccupied; };
@@ -209,9 +213,8 @@ TEST(TraversableMap, SlopeSideEdgesAreOccupiedDownToTheFoot) {
 TEST(TraversableMap, DropOffEdgeIsUntraversableOnItsUpperSide) {
   // A 0.3 m platform with no ramp: a drop all round.
   VoxelBuilder b;
-  b.ground(0, 0, 6, 6, [](double x, double y) {
-    return (x >= 2 && x < 4 && y >= 2 && y < 4) ? 0.3 : 0.0;
-  });
+  b.ground(0, 0, 6, 6,
+           [](double x, double y) { return (x >= 2 && x < 4 && y >= 2 && y < 4) ? 0.3 : 0.0; });
   const auto t = build(b.tree());
   const auto step = [](std::int8_t v, CellReason r) {
     return v == cell::kOccupied && r == CellReason::kStep;
@@ -354,14 +357,15 @@ Mapped map_world(const sim::World& w, const std::vector<Eigen::Vector2d>& route,
   if (t) m.t = std::move(*t);
   m.score = score_traversable_map(m.t.grid, w, o.theta_rad);
   const auto f = [](const ClassScore& c) { return c.fraction(); };
-  std::printf("%s: observed %.3f stairs %.3f ramp %.3f (%u) edges %.3f (%u) steep %.3f (%u) "
-              "floor %.3f (%u) obstacles %.3f (%u)\n",
-              w.name.c_str(), m.score.observed, f(m.score.stairs_untraversable),
-              f(m.score.ramp_traversable), m.score.ramp_traversable.observed,
-              f(m.score.ramp_edges_occupied), m.score.ramp_edges_occupied.observed,
-              f(m.score.steep_untraversable), m.score.steep_untraversable.observed,
-              f(m.score.floor_free), m.score.floor_free.observed, f(m.score.obstacles_occupied),
-              m.score.obstacles_occupied.observed);
+  std::printf(
+      "%s: observed %.3f stairs %.3f ramp %.3f (%u) edges %.3f (%u) steep %.3f (%u) "
+      "floor %.3f (%u) obstacles %.3f (%u)\n",
+      w.name.c_str(), m.score.observed, f(m.score.stairs_untraversable),
+      f(m.score.ramp_traversable), m.score.ramp_traversable.observed,
+      f(m.score.ramp_edges_occupied), m.score.ramp_edges_occupied.observed,
+      f(m.score.steep_untraversable), m.score.steep_untraversable.observed, f(m.score.floor_free),
+      m.score.floor_free.observed, f(m.score.obstacles_occupied),
+      m.score.obstacles_occupied.observed);
   return m;
 }
 
@@ -380,9 +384,9 @@ Mapped ramp_scene(double deg) {
   w.primitives.push_back(
       testing::prim("ramp", sim::Ramp{{8.0 - len, 3.0}, {8.0, 3.0}, 1.2, 0.0, h}));
   // Along both sides of the ramp, then at its foot looking up it (and up it when climbable).
-  std::vector<Eigen::Vector2d> route = {{1.0, 1.0},         {8.0 - len - 1.2, 1.0},
-                                        {8.0 - len - 1.2, 5.0}, {1.0, 5.0},
-                                        {1.0, 3.0},         {8.0 - len - 0.6, 3.0}};
+  std::vector<Eigen::Vector2d> route = {
+      {1.0, 1.0}, {8.0 - len - 1.2, 1.0}, {8.0 - len - 1.2, 5.0}, {1.0, 5.0},
+      {1.0, 3.0}, {8.0 - len - 0.6, 3.0}};
   if (deg < 10) route.push_back({10.0, 3.0});
   return map_world(w, route);
 }
@@ -422,8 +426,8 @@ TEST(TraverseScenes, StairsOfTenToEighteenCentimetres) {
         testing::prim("landing", sim::Box{{6.0, 0.1, 0}, {9.9, 5.9, 3 * rise}, 0}));
     w.primitives.push_back(
         testing::prim("stairs", sim::Stairs{{5.1, 3.0}, {6.0, 3.0}, 1.2, 3, 0.0, 3 * rise}));
-    const auto m = map_world(w, {{1.0, 1.0}, {4.0, 1.0}, {4.0, 5.0}, {1.0, 5.0}, {1.0, 3.0},
-                                 {4.3, 3.0}});
+    const auto m =
+        map_world(w, {{1.0, 1.0}, {4.0, 1.0}, {4.0, 5.0}, {1.0, 5.0}, {1.0, 3.0}, {4.3, 3.0}});
     EXPECT_EQ(m.score.stairs_untraversable.fraction(), 1.0) << rise;
     EXPECT_GT(m.score.stairs_untraversable.observed, 100u) << rise;
     EXPECT_GE(m.score.floor_free.fraction(), kHallFloorFree) << rise;
