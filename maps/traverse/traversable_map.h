@@ -46,6 +46,15 @@
 //    and "ground" more than max_ground_height_m above the floor (the top of the visible part of
 //    a wall, a shelf): the map covers one storey.
 //  * Unknown stays unknown: no ground observed and no obstacle.
+//  * A horizontal surface on a voxel boundary splits between two rows. The floor's two rows are
+//    one floor when the smaller holds >= 5 % of the larger's columns and most of its cells
+//    touch it (interleaved; a ramp's first row is a strip that touches it only along an edge),
+//    and patches of floor one row lower are floor (levels below the floor count as the floor).
+//    A platform top split in two large parts is a plateau, not a slope: a cell's stacks count
+//    only where its own level's band, between the nearest lower and higher level through it,
+//    is at most d / tan(2°) wide.
+//  * The median filter of ground rows corrects noise and isolated spikes but not a platform's
+//    convex corners (a cell with 3 neighbours at its height keeps it).
 //
 // The second method (TraverseMethod::kHeightMap) is a classic 2.5D elevation map for
 // comparison: the top occupied voxel per column below robot height, untraversable where the
