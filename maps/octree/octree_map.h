@@ -8,13 +8,13 @@
 //
 // Runs in the map/plan thread. Not real-time safe (the tree allocates nodes as it grows).
 
-#include <Eigen/Geometry>
-
 #include <cstddef>
 #include <cstdint>
 #include <memory>
 #include <span>
 #include <string>
+
+#include <Eigen/Geometry>
 
 #include "core/common/expected.h"
 
@@ -32,37 +32,55 @@ struct CloudPoint {
 };
 
 struct OctreeMapOptions {
-  double resolution_m = 0.05;           ///< voxel edge (the paper: 0.05 m)
-  double occupancy_threshold = 0.7;     ///< a voxel is occupied at or above this (the paper)
-  double prob_hit = 0.7;                ///< inverse sensor model, endpoint voxel
-  double prob_miss = 0.4;               ///< inverse sensor model, voxels the ray crossed
-  double clamp_min = 0.1192;            ///< clamping of the occupancy probability (OctoMap's
-  double clamp_max = 0.971;             ///< defaults), keeps the map able to change
-  double max_range_m = 4.0;             ///< rays are cut here; longer ones clear free space only
+  double resolution_m = 0.05;        ///< voxel edge (the paper: 0.05 m)
+  double occupancy_threshold = 0.7;  ///< a voxel is occupied at or above this (the paper)
+  double prob_hit = 0.7;             ///< inverse sensor model, endpoint voxel
+  double prob_miss = 0.4;            ///< inverse sensor model, voxels the ray crossed
+  double clamp_min = 0.1192;         ///< clamping of the occupancy probability (OctoMap's
+  double clamp_max = 0.971;          ///< defaults), keeps the map able to change
+  double max_range_m = 4.0;          ///< rays are cut here; longer ones clear free space only
   /// Where rays end. kVoxelCentre: endpoints snapped to voxel centres and de-duplicated
   /// (OctoMap's discretize = true); kPoint: one ray per point, to the point (discretize = false);
   /// kPointOncePerVoxel: one ray per endpoint voxel, to the first point that fell in it (the
   /// ray count of kVoxelCentre, the geometry of kPoint: no ray is bent into the surface's voxel
   /// row as a snap to the centre does).
   enum class Endpoints : std::uint8_t { kVoxelCentre, kPoint, kPointOncePerVoxel };
-  Endpoints endpoints = Endpoints::kVoxelCentre;
+  Endpoints endpoints = Endpoints::kPointOncePerVoxel;
   /// Misses are not applied to voxels the ray enters within this distance of its endpoint.
   /// 0 = OctoMap's model. A ray that meets a thin horizontal surface at a grazing angle (a
   /// table top seen from below at 5°) runs inside that surface's voxel row for r / tan(5°) before
   /// its endpoint and would clear it; a margin keeps such surfaces.
-  double free_space_margin_m = 0.0;
+  double free_space_margin_m = 0.3;
+  /// ... widened to the length the ray runs within one voxel row of height before its endpoint,
+  /// resolution / |sin(elevation)|, when that is between free_space_margin_m and this: a ray
+  /// rising at 5° to a table's underside runs 0.57 m inside the row below it. Flatter rays keep
+  /// the fixed margin (they clear the free space at sensor height). 0 = the fixed margin only.
+  double grazing_margin_max_m = 0.8;
   std::size_t max_points_per_frame = 320 * 240;  ///< scratch sizing (points after decimation)
 
   /// Empty when valid, otherwise the first bad field and why.
   [[nodiscard]] std::string validate() const;
+
+  /// OctoMap's own insertion model: insertPointCloud(cloud, origin, max_range, false,
+  /// discretize = true) gives the same tree (the speed reference of the benchmark). The
+  /// defaults differ in two places on purpose, for the café's thin table tops and treads seen at
+  /// grazing angles: rays end at the points, not at voxel centres, and the last 0.3 m of a ray
+  /// clears nothing (see free_space_margin_m).
+  [[nodiscard]] static OctreeMapOptions octomap_reference() {
+    OctreeMapOptions o;
+    o.endpoints = Endpoints::kVoxelCentre;
+    o.free_space_margin_m = 0.0;
+    o.grazing_margin_max_m = 0.0;
+    return o;
+  }
 };
 
 /// What one insertion did. Counts are of voxels of this frame.
 enum class InsertStatus : std::uint8_t {
   kOk,
-  kOriginOutOfMap,   ///< the sensor origin is outside the octree's addressable cube
-  kTooManyPoints,    ///< more points than max_points_per_frame; nothing inserted
-  kBadPose,          ///< non-finite pose
+  kOriginOutOfMap,  ///< the sensor origin is outside the octree's addressable cube
+  kTooManyPoints,   ///< more points than max_points_per_frame; nothing inserted
+  kBadPose,         ///< non-finite pose
 };
 [[nodiscard]] const char* to_string(InsertStatus s) noexcept;
 
@@ -122,9 +140,9 @@ class OctreeMap {
 };
 
 struct OctreeLoadOptions {
-  double min_resolution_m = 0.01;   ///< a finer octree is not an RGB-D map
-  double max_resolution_m = 0.5;    ///< a coarser one cannot tell a step from a ramp
-  double expected_resolution_m = 0.0;  ///< > 0: the file must have exactly this resolution
+  double min_resolution_m = 0.01;         ///< a finer octree is not an RGB-D map
+  double max_resolution_m = 0.5;          ///< a coarser one cannot tell a step from a ramp
+  double expected_resolution_m = 0.0;     ///< > 0: the file must have exactly this resolution
   std::uint64_t max_nodes = 200'000'000;  ///< refuse absurd trees before allocating them
 };
 

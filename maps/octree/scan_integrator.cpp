@@ -1,10 +1,10 @@
 #include "maps/octree/scan_integrator.h"
 
-#include <octomap/OcTree.h>
-
 #include <algorithm>
 #include <cmath>
 #include <limits>
+
+#include <octomap/OcTree.h>
 
 namespace incline::maps {
 namespace {
@@ -176,7 +176,12 @@ void ScanIntegrator::cast_ray(const double origin[3], const int origin_local[3],
   }
   const double len = static_cast<double>(length);
   // Voxels entered at or beyond this distance get no miss (free_space_margin_m).
-  const double clear_to = end_occupied ? len - options_.free_space_margin_m : len;
+  double margin = options_.free_space_margin_m;
+  const double sin_elevation = std::fabs(static_cast<double>(dir[2]));  // dir is a unit vector
+  if (sin_elevation * options_.grazing_margin_max_m >= resolution_) {
+    margin = std::max(margin, resolution_ / sin_elevation);
+  }
+  const double clear_to = end_occupied ? len - margin : len;
   // Walk a linear index into the box instead of the key (one add per step); the loop is
   // OctoMap's, with the minimum of tMax computed once per step for both uses.
   const auto sside = static_cast<std::ptrdiff_t>(side);
@@ -317,8 +322,8 @@ void ScanIntegrator::sort_touched() {
     const auto z = static_cast<int>(idx % static_cast<std::uint32_t>(side));
     const auto y = static_cast<int>((idx / static_cast<std::uint32_t>(side)) %
                                     static_cast<std::uint32_t>(side));
-    const auto x = static_cast<int>(idx / (static_cast<std::uint32_t>(side) *
-                                           static_cast<std::uint32_t>(side)));
+    const auto x = static_cast<int>(
+        idx / (static_cast<std::uint32_t>(side) * static_cast<std::uint32_t>(side)));
     const auto kx = static_cast<unsigned>(x + box_.min[0]);
     const auto ky = static_cast<unsigned>(y + box_.min[1]);
     const auto kz = static_cast<unsigned>(z + box_.min[2]);
@@ -352,7 +357,8 @@ void ScanIntegrator::apply(octomap::OcTree& tree, InsertStats& /*stats*/) {
     const std::uint64_t m = c >> 1;
     unsigned k[3] = {0, 0, 0};
     for (unsigned level = 0; level < kTreeDepth; ++level) {
-      for (unsigned a = 0; a < 3; ++a) k[a] |= static_cast<unsigned>((m >> (3 * level + a)) & 1u) << level;
+      for (unsigned a = 0; a < 3; ++a)
+        k[a] |= static_cast<unsigned>((m >> (3 * level + a)) & 1u) << level;
     }
     tree.updateNode(octomap::OcTreeKey(static_cast<octomap::key_type>(k[0]),
                                        static_cast<octomap::key_type>(k[1]),

@@ -1,15 +1,15 @@
 #include "maps/traverse/traversable_map.h"
 
-#include <octomap/OcTree.h>
-
 #include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <sstream>
-#include <cstdio>
-#include <cstdlib>
+#include <type_traits>
+
+#include <octomap/OcTree.h>
 
 #include "maps/distance/distance_field.h"
 #include "maps/traverse/voxel_columns.h"
@@ -18,24 +18,36 @@ namespace incline::maps {
 
 const char* to_string(TraverseMethod m) noexcept {
   switch (m) {
-    case TraverseMethod::kLayers: return "layers";
-    case TraverseMethod::kHeightMap: return "heightmap";
+    case TraverseMethod::kLayers:
+      return "layers";
+    case TraverseMethod::kHeightMap:
+      return "heightmap";
   }
   return "?";
 }
 
 const char* to_string(CellReason r) noexcept {
   switch (r) {
-    case CellReason::kUnknown: return "unknown";
-    case CellReason::kFree: return "free";
-    case CellReason::kSlope: return "slope";
-    case CellReason::kObstacle: return "obstacle";
-    case CellReason::kSteep: return "steep";
-    case CellReason::kStep: return "step";
-    case CellReason::kStairTop: return "stair_top";
-    case CellReason::kNarrowPatch: return "narrow_patch";
-    case CellReason::kStairs: return "stairs";
-    case CellReason::kSlopeEdge: return "slope_edge";
+    case CellReason::kUnknown:
+      return "unknown";
+    case CellReason::kFree:
+      return "free";
+    case CellReason::kSlope:
+      return "slope";
+    case CellReason::kObstacle:
+      return "obstacle";
+    case CellReason::kSteep:
+      return "steep";
+    case CellReason::kStep:
+      return "step";
+    case CellReason::kStairTop:
+      return "stair_top";
+    case CellReason::kNarrowPatch:
+      return "narrow_patch";
+    case CellReason::kStairs:
+      return "stairs";
+    case CellReason::kSlopeEdge:
+      return "slope_edge";
   }
   return "?";
 }
@@ -49,8 +61,8 @@ std::string TraverseOptions::validate(double resolution_m) const {
   }
   if (layer_spacing_m > 0.0 && layer_spacing_m < resolution_m * (1.0 - 1e-9)) {
     std::ostringstream m;
-    m << "layer spacing " << layer_spacing_m << " m is below the octree resolution "
-      << resolution_m << " m";
+    m << "layer spacing " << layer_spacing_m << " m is below the octree resolution " << resolution_m
+      << " m";
     return m.str();
   }
   if (layer_spacing_m > 1.0) return "layer spacing must be <= 1 m";
@@ -80,8 +92,11 @@ constexpr int kNoRow = std::numeric_limits<int>::min();
 constexpr int kInf = std::numeric_limits<int>::max();
 constexpr int kOrtho = 10;  // geodesic distances in tenths of a cell (diagonal 14)
 constexpr int kDiag = 14;
-constexpr int kGroundGap = 2;
-constexpr std::size_t kMinSlopeCells = 20;  // 0.05 m² at 0.05 m  // unknown voxels allowed between a ground voxel and free space
+constexpr int kGroundGap = 2;  // unknown voxels allowed between a ground voxel and free space
+constexpr std::size_t kMinSlopeCells = 20;  // 0.05 m² at 0.05 m
+// The gentlest slope a level band can belong to (at d = 0.05 m one level spans 1.4 m); a 4°
+// ramp's levels are 0.72 m wide.
+constexpr double kMinSlopeRad = 2.0 * std::numbers::pi / 180.0;
 
 enum class Kind : std::uint8_t { kUnknown, kGround, kObstacle, kFace };
 
@@ -121,9 +136,10 @@ struct Ground {
   [[nodiscard]] bool joined(std::size_t a, std::size_t b) const;
 
   // Two neighbours a, b = a + dir are on one surface when both are ground, their heights differ
-  // by at most step_rows, and so do a with the cell after b and b with the cell before a: a
-  // face on a voxel boundary splits its hits between two columns and leaves one-cell strips of
-  // intermediate height along it, which must not bridge the step.
+  // by at most step_rows, and neither is a one-cell strip of intermediate height between the
+  // other and the cell beyond it (joined to both, which are a step apart): a face on a voxel
+  // boundary splits its hits between two columns and leaves such strips along it, which must
+  // not bridge the step.
   void compute_links();
 };
 
@@ -156,13 +172,22 @@ void Ground::compute_links() {
         if (!inside(x + dx, y + dy)) continue;
         const std::size_t j = at(x + dx, y + dy);
         if (!ground(j) || std::abs(row[i] - row[j]) > step_rows) continue;
+        // j is an intermediate strip between i and j2 (it joins both, they do not join).
         if (inside(x + 2 * dx, y + 2 * dy)) {
           const std::size_t j2 = at(x + 2 * dx, y + 2 * dy);
-          if (ground(j2) && std::abs(row[j2] - row[i]) > step_rows) continue;
+          if (ground(j2) && std::abs(row[j2] - row[i]) > step_rows &&
+              std::abs(row[j2] - row[j]) <= step_rows) {
+            continue;
+          }
         }
+        // i is an intermediate strip between i0 and j. A cell that does not join i0 either
+        // (the top edge of a sharp step) is not a strip and keeps its link inwards.
         if (inside(x - dx, y - dy)) {
           const std::size_t i0 = at(x - dx, y - dy);
-          if (ground(i0) && std::abs(row[i0] - row[j]) > step_rows) continue;
+          if (ground(i0) && std::abs(row[i0] - row[j]) > step_rows &&
+              std::abs(row[i0] - row[i]) <= step_rows) {
+            continue;
+          }
         }
         m = static_cast<std::uint8_t>(m | (1u << k));
       }
@@ -210,19 +235,40 @@ Ground analyse_columns(const VoxelColumns& cols, const TraverseOptions& o) {
   // voxel boundary, and noise plus OctoMap's rays to voxel centres split it between the two rows
   // around it (near the sensor the upper row keeps its hits, far away the rays aimed at the
   // lower row's centres clear the upper one); a one-voxel floor "step" would read as a layer
-  // contour. When the row next to the commonest holds at least 5 % as many columns, both rows
-  // are the floor (a one-voxel difference is within the step tolerance anyway).
+  // contour. When the row next to the commonest holds at least 5 % as many columns and its
+  // cells interleave with it, both rows are the floor (a one-voxel difference is within the
+  // step tolerance anyway).
   if (std::isfinite(o.base_height_m)) {
     g.base_row = cols.row_of(o.base_height_m - 1e-6 * r);
   } else {
-    g.base_row = static_cast<int>(std::max_element(histogram.begin(), histogram.end()) -
-                                  histogram.begin());
+    g.base_row =
+        static_cast<int>(std::max_element(histogram.begin(), histogram.end()) - histogram.begin());
     const auto count = [&](int z) {
       return z >= 0 && z < rows ? histogram[static_cast<std::size_t>(z)] : 0;
     };
     const int mode = count(g.base_row);
     const int nb = count(g.base_row - 1) >= count(g.base_row + 1) ? g.base_row - 1 : g.base_row + 1;
-    if (20 * count(nb) >= mode) {
+    // A split floor's two rows interleave: most cells of the smaller row touch the larger one
+    // (80-95 % on the simulated café and test halls). A real surface one voxel up (a ramp's
+    // first row, a low step) is a strip or patch that touches it only along its edge (< 25 %).
+    int touching = 0;
+    for (int y = 0; y < g.h; ++y) {
+      for (int x = 0; x < g.w; ++x) {
+        const std::size_t i = g.at(x, y);
+        if (g.kind[i] != Kind::kGround || g.row[i] != nb) continue;
+        for (std::size_t k = 0; k < 4; ++k) {
+          const int xx = x + kNbr8[k].dx;
+          const int yy = y + kNbr8[k].dy;
+          if (!g.inside(xx, yy)) continue;
+          const std::size_t j = g.at(xx, yy);
+          if (g.kind[j] == Kind::kGround && g.row[j] == g.base_row) {
+            ++touching;
+            break;
+          }
+        }
+      }
+    }
+    if (20 * count(nb) >= mode && 2 * touching >= count(nb)) {
       const int lower = std::min(nb, g.base_row);
       const int upper = std::max(nb, g.base_row);
       for (std::size_t i = 0; i < n; ++i) {
@@ -231,13 +277,6 @@ Ground analyse_columns(const VoxelColumns& cols, const TraverseOptions& o) {
       histogram[static_cast<std::size_t>(upper)] += histogram[static_cast<std::size_t>(lower)];
       histogram[static_cast<std::size_t>(lower)] = 0;
       g.base_row = upper;
-    }
-  }
-  if (std::getenv("DEV_DEBUG") != nullptr) {
-    for (int z = 0; z < rows; ++z) {
-      if (histogram[static_cast<std::size_t>(z)] > 0) {
-        std::fprintf(stderr, "row %d (%.3f): %d\n", z, cols.row_bottom_m(z), histogram[static_cast<std::size_t>(z)]);
-      }
     }
   }
   // The highest ground surface that is more than a few stray columns.
@@ -250,8 +289,8 @@ Ground analyse_columns(const VoxelColumns& cols, const TraverseOptions& o) {
     }
   }
 
-  // 3. Median filter of ground rows (isolated noisy columns), then fill single unknown holes
-  // inside a surface.
+  // 3. Median filter of ground rows (noisy and isolated columns; not a platform's corners), then
+  // fill single unknown holes inside a surface.
   std::vector<int> filtered = g.row;
   std::vector<Kind> kind2 = g.kind;
   for (int y = 0; y < g.h; ++y) {
@@ -267,7 +306,13 @@ Ground analyse_columns(const VoxelColumns& cols, const TraverseOptions& o) {
         }
       }
       if (g.kind[i] == Kind::kGround && k >= 5) {
-        filtered[i] = median_of(v, k);
+        const int own = g.row[i];
+        const int agree = static_cast<int>(std::count_if(
+            v.begin(), v.begin() + k, [&](int z) { return std::abs(z - own) <= g.step_rows; }));
+        const int med = median_of(v, k);
+        // Small corrections (noise) always; a move across a step only for an isolated spike,
+        // not for the convex corner of a platform (itself and 3 neighbours at its height).
+        if (std::abs(med - own) <= g.step_rows || agree < 4) filtered[i] = med;
       } else if (g.kind[i] == Kind::kUnknown && k >= 6) {
         filtered[i] = median_of(v, k);
         kind2[i] = Kind::kGround;
@@ -282,7 +327,8 @@ Ground analyse_columns(const VoxelColumns& cols, const TraverseOptions& o) {
   // height. Ground higher than max_ground_height_m above the floor is not a storey's surface
   // (the top of a wall's visible face, a shelf): an obstacle too.
   const int robot_rows = static_cast<int>(std::ceil(o.robot_height_m / r - 1e-6));
-  const int ground_cap = g.base_row + static_cast<int>(std::floor(o.max_ground_height_m / r + 1e-6));
+  const int ground_cap =
+      g.base_row + static_cast<int>(std::floor(o.max_ground_height_m / r + 1e-6));
   const int face_lo = std::max(0, g.base_row - g.step_rows);
   const int face_hi = std::min(rows - 1, g.max_row + robot_rows);
   for (std::size_t i = 0; i < n; ++i) {
@@ -340,7 +386,8 @@ Ground analyse_columns(const VoxelColumns& cols, const TraverseOptions& o) {
 }
 
 // Multi-source geodesic distance over ground cells (Dial's algorithm, weights 10/14), moving
-// only between cells on one surface (no step) and only into cells where allowed(i).
+// only between cells on one surface (no step) and only into cells where allowed(j) (or from i
+// into j where allowed(i, j)).
 class Geodesic {
  public:
   explicit Geodesic(const Ground& g) : g_(g), dist_(static_cast<std::size_t>(g.w * g.h), kInf) {}
@@ -371,7 +418,12 @@ class Geodesic {
           const Nbr& nb = kNbr8[k];
           const std::size_t j = g_.at(x + nb.dx, y + nb.dy);
           const int nd = d + nb.w;
-          if (nd >= dist_[j] || nd > max_dist || !allowed(j)) continue;
+          if (nd >= dist_[j] || nd > max_dist) continue;
+          if constexpr (std::is_invocable_v<Allowed, std::size_t, std::size_t>) {
+            if (!allowed(i, j)) continue;
+          } else {
+            if (!allowed(j)) continue;
+          }
           if (dist_[j] == kInf) touched_.push_back(j);
           dist_[j] = nd;
           buckets_[static_cast<std::size_t>(nd % kBuckets)].push_back(j);
@@ -391,7 +443,9 @@ class Geodesic {
   std::array<std::vector<std::size_t>, kBuckets> buckets_;
 };
 
-int floor_div(int a, int b) { return a >= 0 ? a / b : -((-a + b - 1) / b); }
+int floor_div(int a, int b) {
+  return a >= 0 ? a / b : -((-a + b - 1) / b);
+}
 
 // Least-squares plane h = a·x + b·y + c over cells; returns (a, b) in metres per metre.
 struct PlaneFit {
@@ -430,20 +484,25 @@ struct Classifier {
   const TraverseOptions& o;
   Ground& g;
   double r;
-  int m;        // layer spacing in voxel rows
-  double d;     // layer spacing, metres
+  int m;     // layer spacing in voxel rows
+  double d;  // layer spacing, metres
   std::vector<CellReason> reason;
   std::vector<float> alpha;  // radians, NaN where no closed stack
   std::vector<float> height;
 
   Classifier(const VoxelColumns& c, const TraverseOptions& opt, Ground& gr)
       : cols(c), o(opt), g(gr), r(c.resolution()) {
-    m = std::max(1, static_cast<int>(std::lround((o.layer_spacing_m > 0 ? o.layer_spacing_m : r) / r)));
+    m = std::max(
+        1, static_cast<int>(std::lround((o.layer_spacing_m > 0 ? o.layer_spacing_m : r) / r)));
     d = m * r;
   }
 
   [[nodiscard]] std::size_t size() const { return g.kind.size(); }
-  [[nodiscard]] int level(std::size_t i) const { return floor_div(g.row[i] - g.base_row, m); }
+  // The floor is the lowest surface of the storey: a patch of it one row lower (a surface on a
+  // voxel boundary, seen at a grazing angle) is floor, not a contour.
+  [[nodiscard]] int level(std::size_t i) const {
+    return std::max(0, floor_div(g.row[i] - g.base_row, m));
+  }
   void cell_xy(std::size_t i, int& x, int& y) const {
     x = static_cast<int>(i % static_cast<std::size_t>(g.w));
     y = static_cast<int>(i / static_cast<std::size_t>(g.w));
@@ -468,6 +527,36 @@ struct Classifier {
     std::vector<std::size_t> seeds_lo;
     std::vector<std::size_t> seeds_hi;
     std::vector<std::uint8_t> seeded(n, 0);
+    // A cell is on a slope only if its own level's band is: the band between the nearest lower
+    // and the nearest higher level through it is at most kMaxLevelRun·d/tan(kMinSlope) wide. A
+    // plateau (a platform top split between two voxel rows, the far part one row higher) is
+    // one level wide over metres, and a stack through it would average its few centimetres
+    // with the ramp below into a "gentle slope" across the whole platform.
+    std::vector<std::uint8_t> on_slope(n, 0);
+    {
+      for (std::size_t i = 0; i < n; ++i) {
+        if (!g.ground(i)) continue;
+        int x = 0;
+        int y = 0;
+        cell_xy(i, x, y);
+        for (const Nbr& nb : kNbr8) {
+          if (!g.inside(x + nb.dx, y + nb.dy)) continue;
+          const std::size_t j = g.at(x + nb.dx, y + nb.dy);
+          if (!g.joined(i, j)) continue;
+          if (level(j) < level(i)) seeds_lo.push_back(i);
+          if (level(j) > level(i)) seeds_hi.push_back(i);
+        }
+      }
+      const int band = static_cast<int>(std::ceil(d / std::tan(kMinSlopeRad) / r)) * kOrtho;
+      const auto same_level = [&](std::size_t i, std::size_t j) { return level(i) == level(j); };
+      const auto& dl = below.run(seeds_lo, band, same_level);
+      const auto& dh = above.run(seeds_hi, band, same_level);
+      for (std::size_t i = 0; i < n; ++i) {
+        if (dl[i] != kInf && dh[i] != kInf && dl[i] + dh[i] <= band) on_slope[i] = 1;
+      }
+      seeds_lo.clear();
+      seeds_hi.clear();
+    }
     for (int L = lmin + 1; L + span <= lmax; ++L) {
       const int top = L + span;  // contour of the stack's top layer
       const auto in_band = [&](std::size_t i) {
@@ -504,6 +593,7 @@ struct Classifier {
       const double rise = span * d;
       for (std::size_t i = 0; i < n; ++i) {
         if (dlo[i] == kInf || dhi[i] == kInf || !g.ground(i) || !in_band(i)) continue;
+        if (on_slope[i] == 0) continue;
         if (dlo[i] + dhi[i] > max_dist) continue;
         // Centre-to-centre distance between the last cell below and the first above the stack,
         // minus one cell: the contours run between cells.
@@ -627,8 +717,8 @@ struct Classifier {
   // a drop-top and a rise-foot of its own surface closer than the footprint's diameter (the
   // robot fits on neither side of such a stair). Bands: step_edge_band_m on the upper side of
   // every drop, stair_top_band_m where the drop lands on a tread (the top of a staircase).
-  void steps(std::vector<std::uint8_t>& tread,
-             std::vector<std::uint8_t>& step, std::vector<std::uint8_t>& stair_top) {
+  void steps(std::vector<std::uint8_t>& tread, std::vector<std::uint8_t>& step,
+             std::vector<std::uint8_t>& stair_top) {
     const std::size_t n = size();
     std::vector<std::uint8_t> drop_top(n, 0);
     std::vector<std::uint8_t> rise_foot(n, 0);
@@ -677,9 +767,8 @@ struct Classifier {
         for (std::size_t i : seeds) {
           if (g.row[i] == z) sub.push_back(i);
         }
-        const auto& dist = geo.run(sub, diameter, [&](std::size_t j) {
-          return std::abs(g.row[j] - z) <= g.step_rows;
-        });
+        const auto& dist = geo.run(
+            sub, diameter, [&](std::size_t j) { return std::abs(g.row[j] - z) <= g.step_rows; });
         for (std::size_t i = 0; i < n; ++i) best[i] = std::min(best[i], dist[i]);
       }
       return best;
@@ -831,8 +920,8 @@ struct Classifier {
           bool lateral = false;
           for (int k = 0; k < 4 && !lateral; ++k) {
             const Nbr& nb = kNbr8[static_cast<std::size_t>(k)];
-            const bool out = !g.inside(x + nb.dx, y + nb.dy) ||
-                             region[g.at(x + nb.dx, y + nb.dy)] != id;
+            const bool out =
+                !g.inside(x + nb.dx, y + nb.dy) || region[g.at(x + nb.dx, y + nb.dy)] != id;
             lateral = out && std::abs(nb.dx * ux + nb.dy * uy) < 0.5;
           }
           if (lateral) edge.push_back(i);
