@@ -107,10 +107,7 @@ struct Termination {
 struct PlanStats {
   std::int64_t iterations = 0;  ///< loop iterations (vss-rrt, rrt: one sample per tree), all rounds
   std::int64_t iterations_first = 0;  ///< of the first search (before any refinement)
-  int refine_rounds = 0;
-  /// Refinement samples inside the ellipse whose major axis is this times the best smoothed
-  /// length (raw RRT paths are longer than their smoothing, so 1.0 is too tight); 0: anywhere.
-  double refine_ellipse_slack = 1.2;  ///< refinement searches run
+  int refine_rounds = 0;              ///< refinement searches run
   int refine_improvements = 0;        ///< ... that shortened the path
   std::int64_t samples = 0;
   std::int64_t segment_checks = 0;  ///< by the search and the smoother

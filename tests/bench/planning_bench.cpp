@@ -9,6 +9,7 @@
 // variable step) and the replanning latency from "obstacle seen" to "new path".
 //
 //   planning_bench [--map MAP.yaml --radius M]... [--runs N] [--budget-ms MS] [--quick]
+//                  [--only SUBSTRING]   (only the maps whose name contains it; no Fig. 7 then)
 //
 // Prints Markdown tables on stdout (progress on stderr).
 
@@ -172,8 +173,9 @@ void print_header() {
   std::printf(
       "| map | planner | success | median ms | p99 ms | CPU median ms | CPU p99 ms | median search "
       "ms | median iterations | median checks | raw m | smoothed m | smoothed / Theta* (median, "
-      "p90, max) | smoothed / A*-8 median |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|"
-      "---|\n");
+      "p90, max) | smoothed / A*-8 median | success in <= 50 ms CPU "
+      "|\n|---|---|---|---|---|---|---|"
+      "---|---|---|---|---|---|---|---|\n");
 }
 
 void print_row(const Row& r) {
@@ -187,12 +189,14 @@ void print_row(const Row& r) {
   std::vector<double> ratio;
   std::vector<double> ratio8;
   int ok = 0;
+  int ok_cpu50 = 0;  // load-independent: with --budget-ms above 50, what a quiet core would do
   for (const auto& x : r.runs) {
     total.push_back(x.total_ms);
     cpu.push_back(x.cpu_ms);
     search.push_back(x.solve_ms);
     if (!x.ok) continue;
     ++ok;
+    if (x.cpu_ms <= 50.0) ++ok_cpu50;
     it.push_back(x.iterations);
     checks.push_back(x.checks);
     raw.push_back(x.raw_m);
@@ -205,7 +209,7 @@ void print_row(const Row& r) {
   const double n = static_cast<double>(r.runs.size());
   std::printf(
       "| %s | %s | %d/%d (%.1f %%) | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s, %s, %s | %s "
-      "|\n",
+      "| %d/%d |\n",
       r.map.c_str(), r.planner.c_str(), ok, static_cast<int>(n), 100.0 * ok / n,
       fmt(3, quantile(total, 0.5)).c_str(), fmt(3, quantile(total, 0.99)).c_str(),
       fmt(3, quantile(cpu, 0.5)).c_str(), fmt(3, quantile(cpu, 0.99)).c_str(),
@@ -213,7 +217,7 @@ void print_row(const Row& r) {
       fmt(0, quantile(checks, 0.5)).c_str(), fmt(2, quantile(raw, 0.5)).c_str(),
       fmt(2, quantile(sm, 0.5)).c_str(), fmt(3, quantile(ratio, 0.5)).c_str(),
       fmt(3, quantile(ratio, 0.9)).c_str(), fmt(3, quantile(ratio, 1.0)).c_str(),
-      fmt(3, quantile(ratio8, 0.5)).c_str());
+      fmt(3, quantile(ratio8, 0.5)).c_str(), ok_cpu50, static_cast<int>(n));
   std::fflush(stdout);
 }
 
@@ -536,6 +540,7 @@ int main(int argc, char** argv) {
   int runs = 10;
   double budget_ms = 50.0;
   bool quick = false;
+  std::string only;
   std::vector<BenchMap> maps_in;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -566,10 +571,12 @@ int main(int argc, char** argv) {
       budget_ms = std::atof(need("--budget-ms").c_str());
     } else if (a == "--quick") {
       quick = true;
+    } else if (a == "--only") {
+      only = need("--only");
     } else {
       std::fprintf(stderr,
                    "usage: planning_bench [--map MAP.yaml [--radius M]]... [--runs N] "
-                   "[--budget-ms MS] [--quick]\n");
+                   "[--budget-ms MS] [--quick] [--only SUBSTRING]\n");
       return 2;
     }
   }
@@ -606,6 +613,13 @@ int main(int argc, char** argv) {
     all.push_back(BenchMap{name, std::move(*g), 0.0, {}, nullptr, {}, {}});
   }
   for (auto& m : maps_in) all.push_back(std::move(m));
+  if (!only.empty()) {
+    std::erase_if(all, [&](const BenchMap& m) { return m.name.find(only) == std::string::npos; });
+    if (all.empty()) {
+      std::fprintf(stderr, "planning_bench: no map name contains '%s'\n", only.c_str());
+      return 2;
+    }
+  }
   for (auto& m : all) {
     if (!prepare(m)) return 1;
   }
@@ -644,7 +658,9 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "  (OMPL not found at configure time: no OMPL rows)\n");
 #endif
   }
-  fig7(all.front(), runs, budget_ms);
-  replanning(all.front(), runs, budget_ms);
+  if (only.empty()) {  // both on the café map, the first one
+    fig7(all.front(), runs, budget_ms);
+    replanning(all.front(), runs, budget_ms);
+  }
   return 0;
 }
