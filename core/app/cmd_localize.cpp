@@ -15,6 +15,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include "core/app/cli_util.h"
 #include "core/app/command.h"
 #include "core/localization/log_localizer.h"
 #include "maps/carmen/carmen_log.h"
@@ -105,7 +106,10 @@ int run(const Args& a) {
   std::fprintf(stderr, "localize: %zu scans from %s on %s (%dx%d cells, %.3f m)\n",
                log->scans.size(), a.log.c_str(), a.map.c_str(), map->width(), map->height(),
                map->resolution());
+  Progress progress("localize", static_cast<double>(log->scans.size()));  // TTY only
+  o.progress = [&progress](int done, int) { progress.update(done); };
   auto r = localize_log(*log, *map, o);
+  progress.finish();
   if (!r) throw InputError(a.log + ": " + r.error());
   if (auto w = maps::write_trajectory(a.out, r->trajectory); !w) throw InputError(w.error());
 

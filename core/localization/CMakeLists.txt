@@ -24,3 +24,11 @@ if(TARGET incline_drivers_sim)
                LIBS incline_core_localization incline_maps_carmen incline_drivers_sim
                LABELS slow)
 endif()
+# The `incline localize` command as a user runs it.
+incline_test(NAME core_localization_cli_test
+             SOURCES ${PROJECT_SOURCE_DIR}/tests/core/localization_cli_test.cpp
+             LIBS incline_core_localization incline_maps_grid nlohmann_json::nlohmann_json)
+if(TARGET core_localization_cli_test)
+  target_compile_definitions(core_localization_cli_test PRIVATE INCLINE_BINARY="$<TARGET_FILE:incline>")
+  add_dependencies(core_localization_cli_test incline)
+endif()

@@ -98,6 +98,7 @@ Expected<LogLocalizationResult> localize_log(const maps::CarmenLog& log,
       res.first_localized_index = static_cast<int>(i);
     }
     yaw_err[i] = angle_diff(est.yaw_rad, line.pose.yaw_rad);
+    if (o.progress) o.progress(static_cast<int>(i) + 1, res.scans);
     const Pose2D dr = compose(anchor, between(odom.front(), odom[i]));
     if (o.global_on_lost && amcl->estimate().health == LocalizationHealth::kLost) {
       amcl->global_localization();

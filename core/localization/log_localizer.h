@@ -6,6 +6,7 @@
 // filter inside it is the real-time one.
 
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <vector>
 
@@ -38,6 +39,8 @@ struct LogLocalizationOptions {
   bool global_on_lost = false;
   /// Position error below which a scan counts as localized for `converged_index`.
   double converged_error_m = 0.5;
+  /// Called after every scan with (scans done, scans in the log), e.g. for a progress line.
+  std::function<void(int, int)> progress;
 };
 
 struct LogLocalizationResult {

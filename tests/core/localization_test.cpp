@@ -624,17 +624,18 @@ TEST(LocalizationAmcl, DetectsAKidnapAndRecoversWithRandomParticles) {
   for (std::size_t i = kidnap + jump; i < truth.size(); ++i) {
     seen_odom.push_back(compose(seen_odom.back(), between(odom[i - 1], odom[i])));
   }
-  // 0: the lost test's random particles only (the default); 1: augmented MCL too; 2: none.
-  for (const int mode : {0, 1, 2}) {
+  // 0: the lost test's random particles only (the default); 1: augmented MCL too; 2: none;
+  // 3: augmented MCL alone (alpha_slow/alpha_fast, no lost-state injection).
+  for (const int mode : {0, 1, 2, 3}) {
     const bool recovery = mode != 2;
     Amcl amcl;
     auto o = room_options();
     o.max_particles = 5000;
-    if (mode == 1) {
+    if (mode == 1 || mode == 3) {
       o.recovery_alpha_slow = 0.001;
       o.recovery_alpha_fast = 0.1;
     }
-    if (mode == 2) o.lost_random_fraction = 0.0;
+    if (mode == 2 || mode == 3) o.lost_random_fraction = 0.0;
     ASSERT_TRUE(amcl.init(map, o).ok());
     amcl.set_pose(truth[0], Eigen::Vector3d(0.01, 0.01, 0.005).asDiagonal());
     Rng rng(2);
