@@ -1,7 +1,7 @@
 // Proves the "real-time safe" claims of core/localization: after init, every call the control
 // thread makes (update while tracking, resampling, global localization, the lost state's
-// random particles, set_pose, map swap, pose queries) performs no heap allocation, counted
-// by rt/alloc_guard.h (this binary links incline_rt_alloc_hook).
+// random particles, set_pose, map swap, pose queries, the tilted update) performs no heap
+// allocation, counted by rt/alloc_guard.h (this binary links incline_rt_alloc_hook).
 
 #include <memory>
 #include <numbers>
@@ -73,6 +73,13 @@ TEST(LocalizationRealTime, FilterUpdatesDoNotAllocate) {
   testing::simulate_scan(map, far, scans[0], rng);
   for (int i = 0; i < 10; ++i) {
     allocs += allocations_in([&] { amcl->update({0.1 * i, 0.0, 0.0}, scans[0], true); });
+  }
+  // The tilted update (on the ramp: levelled beams, ground hits dropped).
+  for (int i = 0; i < 10; ++i) {
+    allocs += allocations_in([&] {
+      const auto r = amcl->update({0.1 * i, 0.0, 0.0}, scans[1], -0.08, 0.02, true);
+      (void)r;
+    });
   }
   EXPECT_EQ(allocs, 0u);
   EXPECT_TRUE(std::isfinite(sink.x_m));
