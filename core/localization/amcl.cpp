@@ -175,7 +175,7 @@ int Amcl::prepare_beams(const LaserScan& scan, double pitch_rad, double roll_rad
       !(scan.range_max_m > 0.0f)) {
     return -1;
   }
-  double rmax = scan.range_max_m;
+  double rmax = static_cast<double>(scan.range_max_m);
   if (o_.laser_range_max_m > 0.0) rmax = std::min(rmax, o_.laser_range_max_m);
   const double rmin = std::max(o_.laser_range_min_m, static_cast<double>(scan.range_min_m));
   range_max_m = rmax;
@@ -196,7 +196,7 @@ int Amcl::prepare_beams(const LaserScan& scan, double pitch_rad, double roll_rad
   int used = 0;
   for (int j = 0; j < take; ++j) {
     const int i = std::min(scan.count - 1, static_cast<int>(std::lround(j * step)));
-    const double r = scan.ranges_m[static_cast<std::size_t>(i)];
+    const double r = static_cast<double>(scan.ranges_m[static_cast<std::size_t>(i)]);
     // NaN fails every comparison, so invalid beams drop out here.
     if (!(r >= rmin && r < rmax)) continue;
     const double a = static_cast<double>(scan.angle(i));

@@ -156,7 +156,7 @@ void LocalCostmap::insert_scan(const RobotAttitude& robot, const core::LaserScan
     z_base = 0.0;
     if (ground_ != nullptr) {
       const float g = ground_->height_at(p.x_m, p.y_m);
-      if (std::isfinite(g)) z_base = g;
+      if (std::isfinite(g)) z_base = static_cast<double>(g);
     }
   }
   const Eigen::Matrix3d rb = rotation(p.yaw_rad, robot.pitch_rad, robot.roll_rad);
@@ -173,7 +173,7 @@ void LocalCostmap::insert_scan(const RobotAttitude& robot, const core::LaserScan
   for (int i = 0; i < scan.count; ++i) {
     if (!scan.valid(i)) continue;
     ++r.beams_used;
-    const double rng = scan.ranges_m[static_cast<std::size_t>(i)];
+    const double rng = static_cast<double>(scan.ranges_m[static_cast<std::size_t>(i)]);
     const double a = static_cast<double>(scan.angle(i));
     const Eigen::Vector3d dir = rl * Eigen::Vector3d(std::cos(a), std::sin(a), 0.0);
     const Eigen::Vector3d hit = origin + rng * dir;

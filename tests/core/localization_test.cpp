@@ -189,7 +189,7 @@ TEST(LocalizationLikelihood, BeamLikelihoodIsGaussianOfDistanceClippedAtMax) {
     EXPECT_NEAR(f.beam_likelihood(1.55, 1.0), expect(0.5), 1e-6);  // exactly at the clip
     EXPECT_NEAR(f.beam_likelihood(1.75, 1.0), expect(0.5), 1e-6);  // beyond: clipped
     EXPECT_NEAR(f.beam_likelihood(-1.0, 1.0), expect(0.5), 1e-6);  // off the map
-    const double v = f.value_at_world(1.35, 1.0);
+    const double v = static_cast<double>(f.value_at_world(1.35, 1.0));
     EXPECT_NEAR(v, table == LikelihoodTable::kLog ? std::log(expect(0.3)) : expect(0.3), 1e-5);
   }
 }

@@ -154,7 +154,7 @@ inline maps::OccupancyGrid map_from_log_poses(const maps::CarmenLog& log, double
   for (const auto& s : log.scans) {
     const auto n = static_cast<int>(s.ranges_m.size());
     for (int i = 0; i < n; ++i) {
-      const double r = s.ranges_m[static_cast<std::size_t>(i)];
+      const double r = static_cast<double>(s.ranges_m[static_cast<std::size_t>(i)]);
       if (!(r > 0.0 && r < max_range_m)) continue;
       const double a = s.pose.yaw_rad + static_cast<double>(s.angle_min_rad) +
                        i * static_cast<double>(s.angle_increment_rad);
