@@ -398,6 +398,16 @@ void Slam2D::find_loop_closures(int node, ScanUpdate& update) {
         e.kind = EdgeKind::kLoopClosure;
         const int idx = try_add_closure(e, have_marginals ? &marginals_ : nullptr, decision);
         if (idx >= 0) added.push_back(idx);
+        if (decision == LoopDecision::kRejectedInconsistent) {
+          const std::vector<PoseGraphEdge> group = pend_inconsistent(e, node);
+          for (const auto& g : group) added.push_back(graph_.add_edge(g));
+          if (!group.empty()) {
+            decision = LoopDecision::kAccepted;
+            stats_.loops_accepted_in_groups += static_cast<int>(group.size());
+            // The group's earlier members were counted as refused when they came.
+            stats_.loops_rejected_inconsistent -= static_cast<int>(group.size()) - 1;
+          }
+        }
       }
     }
     switch (decision) {
@@ -413,6 +423,46 @@ void Slam2D::find_loop_closures(int node, ScanUpdate& update) {
   update.loops_accepted = kept;
   update.loops_rejected += static_cast<int>(added.size()) - kept;
   update.optimized = true;
+}
+
+bool Slam2D::pairwise_consistent(const PoseGraphEdge& a, const PoseGraphEdge& b) const {
+  // a.from → a.to (a's measurement) → b.to (the graph, recent side) → b.from (b's measurement
+  // backwards) → a.from (the graph, old side): the identity when both closures are right.
+  const core::Pose2D cycle = core::compose(
+      core::compose(core::compose(a.measurement, core::between(graph_.pose(a.to),
+                                                                graph_.pose(b.to))),
+                    core::inverse(b.measurement)),
+      core::between(graph_.pose(b.from), graph_.pose(a.from)));
+  return std::hypot(cycle.x_m, cycle.y_m) <= options_.loop_group_max_linear_m &&
+         std::abs(cycle.yaw_rad) <= options_.loop_group_max_angular_rad;
+}
+
+std::vector<PoseGraphEdge> Slam2D::pend_inconsistent(const PoseGraphEdge& edge, int node) {
+  std::vector<PoseGraphEdge> group;
+  if (options_.loop_group_min_size <= 0) return group;
+  std::erase_if(pending_, [&](const PendingClosure& p) {
+    return node - p.node > options_.loop_group_window_nodes;
+  });
+  // Greedy clique around the newcomer, newest members first.
+  std::vector<std::size_t> members;
+  for (std::size_t k = pending_.size(); k-- > 0;) {
+    const PoseGraphEdge& cand = pending_[k].edge;
+    if (!pairwise_consistent(edge, cand)) continue;
+    bool with_all = true;
+    for (std::size_t m : members) with_all = with_all && pairwise_consistent(pending_[m].edge, cand);
+    if (with_all) members.push_back(k);
+  }
+  if (static_cast<int>(members.size()) + 1 < options_.loop_group_min_size) {
+    pending_.push_back({edge, node});
+    return group;
+  }
+  group.push_back(edge);
+  std::sort(members.begin(), members.end());
+  for (std::size_t k = members.size(); k-- > 0;) {
+    group.push_back(pending_[members[k]].edge);
+    pending_.erase(pending_.begin() + static_cast<std::ptrdiff_t>(members[k]));
+  }
+  return group;
 }
 
 int Slam2D::try_add_closure(const PoseGraphEdge& edge, const PoseGraphMarginals* marginals,

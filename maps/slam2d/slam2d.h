@@ -81,6 +81,15 @@ struct Slam2DOptions {
   double loop_max_innovation_chi2 = 50.0;
   /// After optimisation a closure whose residual χ² exceeds this is switched off. 0 disables.
   double loop_max_residual_chi2 = 25.0;
+  /// Closures refused as inconsistent are kept for loop_group_window_nodes nodes; when
+  /// loop_group_min_size of them agree with each other (each pair closes its cycle through
+  /// the graph within the tolerances below), the graph was wrong, not they: they go in
+  /// together. One bad sequential match (a round room, a corridor) can otherwise lock the
+  /// map out of every later, correct closure. 0 disables.
+  int loop_group_min_size = 3;
+  int loop_group_window_nodes = 20;
+  double loop_group_max_linear_m = 0.10;
+  double loop_group_max_angular_rad = 0.035;
 
   Slam2DOptions();
 };
@@ -150,6 +159,7 @@ struct SlamStatistics {
   int loops_rejected_covariance = 0;
   int loops_rejected_inconsistent = 0;
   int loops_rejected_residual = 0;
+  int loops_accepted_in_groups = 0;  ///< of loops_accepted: refused alone, accepted together
   int optimizations = 0;
   // CPU time of the calling thread per stage (s): where the work goes.
   double local_map_s = 0.0;
@@ -225,6 +235,10 @@ class Slam2D {
   /// Optimises with the new closure edges, switching off those whose residual stays large.
   int optimize_with_check(const std::vector<int>& new_edges);
   void refresh_last_pose();
+  /// Keeps a closure refused as inconsistent; returns the pending closures (itself
+  /// included) that now form a mutually consistent group big enough to accept, else empty.
+  std::vector<PoseGraphEdge> pend_inconsistent(const PoseGraphEdge& edge, int node);
+  [[nodiscard]] bool pairwise_consistent(const PoseGraphEdge& a, const PoseGraphEdge& b) const;
 
   Slam2DOptions options_;
   ScanMatcher local_matcher_;
@@ -240,6 +254,11 @@ class Slam2D {
   std::vector<ScanRef> scans_;
   ScanPoints points_;  // current scan
   std::vector<MapPoint> map_points_;
+  struct PendingClosure {
+    PoseGraphEdge edge;
+    int node = 0;  // node whose search found it
+  };
+  std::vector<PendingClosure> pending_;
   core::Pose2D last_pose_;       // map pose of the previous scan
   core::Pose2D last_odom_;       // laser odometry of the previous scan
   std::uint64_t graph_version_ = 0;
