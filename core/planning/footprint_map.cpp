@@ -54,6 +54,8 @@ const char* to_string(MapStatus s) noexcept {
       return "the footprint radius is negative or not finite";
     case MapStatus::kGeometryMismatch:
       return "the distance field does not match the map";
+    case MapStatus::kFieldNotBlocking:
+      return "the distance field was not computed with occupied and unknown cells as obstacles";
   }
   return "?";
 }
@@ -73,6 +75,12 @@ MapStatus FootprintMap::set_map(const maps::OccupancyGrid& grid, const maps::Dis
     return MapStatus::kBadRadius;
   }
   if (!(field.geometry() == g)) return MapStatus::kGeometryMismatch;
+  // Planning treats unknown as blocked: a field computed otherwise (e.g. AMCL's) would let the
+  // robot plan through unknown space.
+  for (std::size_t i = 0; i < g.size(); ++i) {
+    const auto v = grid.data()[i];
+    if ((v < 0 || v >= 50) && field.data()[i] != 0.0f) return MapStatus::kFieldNotBlocking;
+  }
 
   geometry_ = g;
   cos_yaw_ = std::cos(g.origin.yaw_rad);

@@ -133,11 +133,10 @@ void HokuyoDriver::poll(std::int64_t now_ns) noexcept {
   }
 
   // Watchdog.
-  if (state_ == HokuyoState::kStreaming && now_ns - last_scan_ns_ > options_.stale_after_ns) {
-    state_ = HokuyoState::kStale;
-    ++counters_.stale_events;
-    next_restart_ns_ = now_ns;
-  } else if (state_ == HokuyoState::kStarting && now_ns > starting_deadline_ns_) {
+  const bool went_stale =
+      (state_ == HokuyoState::kStreaming && now_ns - last_scan_ns_ > options_.stale_after_ns) ||
+      (state_ == HokuyoState::kStarting && now_ns > starting_deadline_ns_);
+  if (went_stale) {
     state_ = HokuyoState::kStale;
     ++counters_.stale_events;
     next_restart_ns_ = now_ns;
@@ -178,7 +177,13 @@ void HokuyoDriver::on_reply(const ScipReply& r, std::int64_t now_ns) noexcept {
   const CommandType t = r.echo.type;
   if (t == CommandType::kPP) {
     SensorParams p;
-    if (r.ok() && parse_params(r, p)) params_ = p;
+    if (r.ok() && parse_params(r, p)) {
+      params_ = p;
+      // Ask only for steps this sensor has (a sensor with fewer steps refuses the MD with "04";
+      // the restart then uses the clamped range).
+      options_.start_step = std::clamp(options_.start_step, p.amin, p.amax);
+      options_.end_step = std::clamp(options_.end_step, options_.start_step, p.amax);
+    }
     return;
   }
   if (t == CommandType::kMD || t == CommandType::kME || t == CommandType::kMS) {
