@@ -113,6 +113,7 @@ int run_slam_command(const SlamArgs& a) {
       j["match_failures"] = st.match_failures;
       j["loop_closures"] = {{"attempts", st.loop_attempts},
                             {"accepted", st.loops_accepted},
+                            {"accepted_in_groups", st.loops_accepted_in_groups},
                             {"rejected_match", st.loops_rejected_match},
                             {"rejected_covariance", st.loops_rejected_covariance},
                             {"rejected_inconsistent", st.loops_rejected_inconsistent},

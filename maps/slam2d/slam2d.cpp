@@ -536,12 +536,24 @@ LoopDecision Slam2D::add_loop_closure(int from, int to, const core::Pose2D& meas
   LoopDecision decision = LoopDecision::kInvalid;
   ++stats_.loop_attempts;
   const int idx = try_add_closure(e, nullptr, decision);
-  if (idx < 0) {
-    ++stats_.loops_rejected_inconsistent;
-    return decision;
+  std::vector<int> added;
+  if (idx >= 0) {
+    added.push_back(idx);
+  } else {
+    // Refused alone; it may complete a group of closures that agree with each other.
+    const std::vector<PoseGraphEdge> group = pend_inconsistent(e, std::max(from, to));
+    if (group.empty()) {
+      ++stats_.loops_rejected_inconsistent;
+      return decision;
+    }
+    for (const auto& g : group) added.push_back(graph_.add_edge(g));
+    stats_.loops_accepted_in_groups += static_cast<int>(group.size());
+    stats_.loops_rejected_inconsistent -= static_cast<int>(group.size()) - 1;
   }
-  return optimize_with_check({idx}) == 1 ? LoopDecision::kAccepted
-                                         : LoopDecision::kRejectedResidual;
+  optimize_with_check(added);
+  // added[0] is this call's closure in both cases.
+  return graph_.edge(added.front()).active ? LoopDecision::kAccepted
+                                           : LoopDecision::kRejectedResidual;
 }
 
 }  // namespace incline::maps::slam2d

@@ -5,6 +5,7 @@
 
 #include <Eigen/Dense>
 #include <cmath>
+#include <memory>
 #include <numbers>
 #include <random>
 
@@ -724,6 +725,114 @@ TEST(Slam2D, DeliberatelyWrongClosureDoesNotWreckTheMap) {
   EXPECT_EQ(slam.add_loop_closure(5, 6, rel, cov), LoopDecision::kAccepted);
   EXPECT_EQ(slam.add_loop_closure(5, 5, rel, cov), LoopDecision::kInvalid);
   EXPECT_EQ(slam.add_loop_closure(5, 6, rel, -cov), LoopDecision::kInvalid);
+}
+
+// A graph that drifted and is too sure of itself refuses each correct closure alone; a group
+// of closures that agree with each other gets in together, and one that does not, does not.
+struct GroupCase {
+  std::unique_ptr<Slam2D> slam;
+  RingRun run;
+  std::vector<int> scan_of_node;
+};
+
+GroupCase drifted_ring(const Slam2DOptions& base) {
+  Slam2DOptions o = base;
+  o.loop_closure = false;  // the closures come from the test
+  // Too confident a graph: the innovation gate alone refuses the true closures below.
+  o.loop_max_innovation_chi2 = 1.0;
+  GroupCase c;
+  c.slam = std::make_unique<Slam2D>(o);
+  c.run = drive_ring(*c.slam, 5);
+  for (int i = 0; i < c.slam->node_count(); ++i) c.scan_of_node.push_back(c.slam->node(i).scan_index);
+  return c;
+}
+
+// The true pose of node `to` in the frame of node `from`, shifted sideways by `offset_m`.
+Pose2D true_relation(const GroupCase& c, int from, int to, double offset_m) {
+  Pose2D r = core::between(c.run.truth[static_cast<std::size_t>(c.scan_of_node[static_cast<std::size_t>(from)])],
+                           c.run.truth[static_cast<std::size_t>(c.scan_of_node[static_cast<std::size_t>(to)])]);
+  r.y_m += offset_m;
+  return r;
+}
+
+Eigen::Matrix3d closure_cov() {
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  cov(0, 0) = cov(1, 1) = 0.02 * 0.02;
+  cov(2, 2) = 0.01 * 0.01;
+  return cov;
+}
+
+// The node of the run's second half whose true position is nearest node `from`'s: the end of
+// the run passes the start again.
+int nearest_late_node(const GroupCase& c, int from) {
+  const int n = c.slam->node_count();
+  int best = n / 2;
+  double best_d = 1e9;
+  for (int j = n / 2; j < n; ++j) {
+    const Pose2D r = true_relation(c, from, j, 0.0);
+    if (std::hypot(r.x_m, r.y_m) < best_d) {
+      best_d = std::hypot(r.x_m, r.y_m);
+      best = j;
+    }
+  }
+  return best;
+}
+
+// Three closures from nodes 2, 3, 4 to their true places at the end of the run; the last one
+// moved `last_shift_m` further from what the drifted graph believes (so it stays refused alone).
+std::vector<LoopDecision> add_three_closures(GroupCase& c, double last_shift_m) {
+  std::vector<LoopDecision> d;
+  for (int from = 2; from <= 4; ++from) {
+    const int to = nearest_late_node(c, from);
+    Pose2D rel = true_relation(c, from, to, 0.0);
+    if (from == 4) {
+      const Pose2D graph = core::between(c.slam->node(from).pose, c.slam->node(to).pose);
+      const Eigen::Vector2d away(rel.x_m - graph.x_m, rel.y_m - graph.y_m);
+      rel.x_m += last_shift_m * away.normalized().x();
+      rel.y_m += last_shift_m * away.normalized().y();
+    }
+    d.push_back(c.slam->add_loop_closure(from, to, rel, closure_cov()));
+  }
+  return d;
+}
+
+TEST(Slam2D, ConsistentClosuresRefusedAloneAreAcceptedTogether) {
+  for (const int min_size : {0, 3}) {
+    Slam2DOptions o = quiet_options();
+    o.loop_group_min_size = min_size;
+    GroupCase c = drifted_ring(o);
+    ASSERT_GT(c.slam->node_count(), 60);
+    int at = 0;
+    const double drift = worst_error(*c.slam, c.run, at);
+    const std::vector<LoopDecision> d = add_three_closures(c, 0.0);
+    EXPECT_EQ(d[0], LoopDecision::kRejectedInconsistent) << min_size;
+    EXPECT_EQ(d[1], LoopDecision::kRejectedInconsistent) << min_size;
+    EXPECT_EQ(d[2], min_size == 3 ? LoopDecision::kAccepted : LoopDecision::kRejectedInconsistent)
+        << min_size;
+    const auto& st = c.slam->statistics();
+    EXPECT_EQ(st.loops_accepted_in_groups, min_size == 3 ? 3 : 0);
+    EXPECT_EQ(st.loops_accepted, min_size == 3 ? 3 : 0);
+    EXPECT_EQ(st.loops_rejected_inconsistent, min_size == 3 ? 0 : 3);
+    const double after = worst_error(*c.slam, c.run, at);
+    if (min_size == 3) {
+      EXPECT_LT(after, 0.5 * drift) << "drift " << drift;
+    } else {
+      EXPECT_DOUBLE_EQ(after, drift);
+    }
+  }
+}
+
+TEST(Slam2D, ClosureGroupToleranceBothSides) {
+  // The third closure is 8 cm or 12 cm off the other two (the cycle through the graph closes
+  // within about a centimetre for true closures), against a tolerance of 10 cm.
+  for (const double shift : {0.08, 0.12}) {
+    GroupCase c = drifted_ring(quiet_options());
+    ASSERT_DOUBLE_EQ(c.slam->options().loop_group_max_linear_m, 0.10);
+    const std::vector<LoopDecision> d = add_three_closures(c, shift);
+    EXPECT_EQ(d[2], shift < 0.1 ? LoopDecision::kAccepted : LoopDecision::kRejectedInconsistent)
+        << shift;
+    EXPECT_EQ(c.slam->statistics().loops_accepted_in_groups, shift < 0.1 ? 3 : 0) << shift;
+  }
 }
 
 TEST(Slam2D, TrackedScansRideOnTheirNode) {
