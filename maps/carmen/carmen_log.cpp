@@ -143,7 +143,8 @@ core::Expected<CarmenLog> read_carmen_log(const std::string& path) {
   if (log.scans.empty()) {
     return core::Error{path + ": no laser lines (FLASER or ROBOTLASER1)" +
                        (log.skipped_lines > 0
-                            ? " that parse; " + std::to_string(log.skipped_lines) + " malformed"
+                            ? " that parse; " + std::to_string(log.skipped_lines) +
+                                  " malformed, the first: " + log.warnings.front()
                             : std::string())};
   }
   return log;

@@ -138,6 +138,10 @@ TEST_F(SlamCliTest, EmptyLogAndLogWithoutLaserExitTwo) {
   const CliRun odom = run(write("odom.log", "ODOM 0 0 0 0 0 0 1 h 1\n") + " --out " + path("t.txt"));
   EXPECT_EQ(odom.exit_code, 2);
   EXPECT_NE(odom.err.find("no laser lines"), std::string::npos) << odom.err;
+  // Only malformed laser lines: the reason names the first of them.
+  const CliRun bad = run(write("bad.log", "# header\nFLASER 3 1 2\n") + " --out " + path("t.txt"));
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("bad.log:2:"), std::string::npos) << bad.err;
   EXPECT_FALSE(fs::exists(path("t.txt")));
 }
 
