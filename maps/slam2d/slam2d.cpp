@@ -125,6 +125,30 @@ std::int64_t Slam2D::scan_stamp_ns(int scan_index) const {
   return scans_.at(static_cast<std::size_t>(scan_index)).stamp_ns;
 }
 
+std::optional<core::Pose2D> Slam2D::laser_pose_at(std::int64_t stamp_ns) const {
+  if (scans_.empty() || stamp_ns < scans_.front().stamp_ns || stamp_ns > scans_.back().stamp_ns) {
+    return std::nullopt;
+  }
+  const auto it = std::lower_bound(
+      scans_.begin(), scans_.end(), stamp_ns,
+      [](const ScanRef& s, std::int64_t t) { return s.stamp_ns < t; });
+  const int hi = static_cast<int>(it - scans_.begin());
+  if (it->stamp_ns == stamp_ns || hi == 0) return scan_pose(hi);
+  const core::Pose2D a = scan_pose(hi - 1);
+  const core::Pose2D b = scan_pose(hi);
+  const double f = static_cast<double>(stamp_ns - scans_[static_cast<std::size_t>(hi - 1)].stamp_ns) /
+                   static_cast<double>(it->stamp_ns - scans_[static_cast<std::size_t>(hi - 1)].stamp_ns);
+  // Along the relative motion, so the heading interpolates the short way round.
+  const core::Pose2D d = core::between(a, b);
+  return core::compose(a, {f * d.x_m, f * d.y_m, f * d.yaw_rad});
+}
+
+std::optional<core::Pose2D> Slam2D::base_pose_at(std::int64_t stamp_ns) const {
+  const auto laser = laser_pose_at(stamp_ns);
+  if (!laser) return std::nullopt;
+  return core::compose(*laser, core::inverse(options_.laser_in_base));
+}
+
 const ScanPoints& Slam2D::node_points(int id) const {
   return nodes_.at(static_cast<std::size_t>(id)).points;
 }

@@ -21,6 +21,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "core/common/laser_scan.h"
@@ -195,6 +196,13 @@ class Slam2D {
   /// the node before them).
   [[nodiscard]] core::Pose2D scan_pose(int scan_index) const;
   [[nodiscard]] std::int64_t scan_stamp_ns(int scan_index) const;
+  /// The optimised laser pose at any time between the first and the last scan, interpolated
+  /// between the two scans around it (what a keyframe of another sensor, e.g. an RGB-D cloud
+  /// for the octree, needs after a loop closure); nullopt outside that span or when no scan
+  /// has been given. Assumes the scans came in time order, as add_scan's odometry prior does.
+  [[nodiscard]] std::optional<core::Pose2D> laser_pose_at(std::int64_t stamp_ns) const;
+  /// The same for the base (laser_pose_at composed with the inverse of laser_in_base).
+  [[nodiscard]] std::optional<core::Pose2D> base_pose_at(std::int64_t stamp_ns) const;
   /// Incremented whenever an optimisation moved the nodes: consumers holding poses (the
   /// octree) rebuild when it changes.
   [[nodiscard]] std::uint64_t graph_version() const noexcept { return graph_version_; }

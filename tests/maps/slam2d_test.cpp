@@ -814,6 +814,10 @@ TEST(Slam2D, ConsistentClosuresRefusedAloneAreAcceptedTogether) {
     EXPECT_EQ(st.loops_accepted, min_size == 3 ? 3 : 0);
     EXPECT_EQ(st.loops_rejected_inconsistent, min_size == 3 ? 0 : 3);
     const double after = worst_error(*c.slam, c.run, at);
+    // Times between scans follow the optimised poses too (the octree's keyframes need them).
+    const int last = c.slam->scan_count() - 1;
+    ASSERT_TRUE(c.slam->laser_pose_at(c.slam->scan_stamp_ns(last)));
+    EXPECT_EQ(*c.slam->laser_pose_at(c.slam->scan_stamp_ns(last)), c.slam->scan_pose(last));
     if (min_size == 3) {
       EXPECT_LT(after, 0.5 * drift) << "drift " << drift;
     } else {
@@ -865,6 +869,30 @@ TEST(Slam2D, LaserOffsetOnTheBase) {
   const ScanUpdate up = slam.add_scan(w.scan(core::compose(base1, o.laser_in_base), {}, 2), base1);
   ASSERT_EQ(up.status, ScanStatus::kNodeAdded);
   EXPECT_LT(trans_err(up.pose, core::compose(base1, o.laser_in_base)), 0.01);
+}
+
+TEST(Slam2D, PoseAtTimeInterpolatesBetweenScansAndStopsAtTheEnds) {
+  const TestWorld w = testing::room_world();
+  Slam2DOptions o = quiet_options();
+  o.laser_in_base = {0.3, 0.0, 0.0};
+  Slam2D slam(o);
+  EXPECT_FALSE(slam.laser_pose_at(0));
+  const Pose2D base0{4.0, 4.0, 3.0};
+  // 0.4 m ahead and a turn through ±π (3.0 → 3.2 rad): the heading must go the short way.
+  const Pose2D base1 = core::compose(base0, {0.4, 0.0, 0.2});
+  slam.add_scan(w.scan(core::compose(base0, o.laser_in_base), {}, 1, 1000), base0);
+  slam.add_scan(w.scan(core::compose(base1, o.laser_in_base), {}, 2, 3000), base1);
+  ASSERT_EQ(slam.scan_count(), 2);
+  EXPECT_FALSE(slam.laser_pose_at(999));
+  EXPECT_FALSE(slam.laser_pose_at(3001));
+  ASSERT_TRUE(slam.laser_pose_at(1000));
+  EXPECT_EQ(*slam.laser_pose_at(1000), slam.scan_pose(0));
+  EXPECT_EQ(*slam.laser_pose_at(3000), slam.scan_pose(1));
+  const auto mid = slam.base_pose_at(2000);
+  ASSERT_TRUE(mid);
+  const Pose2D expect = core::compose(base0, {0.2, 0.0, 0.1});  // constant-curvature halfway, near enough
+  EXPECT_LT(trans_err(*mid, expect), 0.02);
+  EXPECT_NEAR(core::angle_diff(mid->yaw_rad, expect.yaw_rad), 0.0, 0.01);
 }
 
 TEST(Slam2D, BadInputIsRejectedAndNotRecorded) {
