@@ -6,8 +6,9 @@
 #include <algorithm>
 #include <cstdio>
 #include <memory>
-#include <nlohmann/json.hpp>
 #include <string>
+
+#include <nlohmann/json.hpp>
 
 #include "core/app/cli_util.h"
 #include "core/app/command.h"
@@ -53,9 +54,8 @@ int run_slam_command(const SlamArgs& a) {
     result = slam2d::known_poses(*log);
   } else {
     Progress progress("slam", static_cast<double>(log->scans.size()));
-    result = slam2d::run_slam(*log, slam2d::Slam2DOptions{}, [&](int done, int) {
-      progress.update(done);
-    });
+    result = slam2d::run_slam(*log, slam2d::Slam2DOptions{},
+                              [&](int done, int) { progress.update(done); });
     progress.finish();
   }
   for (const auto& w : result.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
@@ -84,9 +84,8 @@ int run_slam_command(const SlamArgs& a) {
   const auto& st = result.statistics;
   const double p99_ms = 1e3 * percentile(result.scan_time_s, 0.99);
   const double p99_cpu_ms = 1e3 * percentile(result.scan_cpu_s, 0.99);
-  std::fprintf(stderr,
-               "incline slam: %zu scans -> %s%s%s\n", result.trajectory.size(), a.out.c_str(),
-               a.map.empty() ? "" : ", map ", a.map.c_str());
+  std::fprintf(stderr, "incline slam: %zu scans -> %s%s%s\n", result.trajectory.size(),
+               a.out.c_str(), a.map.empty() ? "" : ", map ", a.map.c_str());
   if (!a.known_poses) {
     std::fprintf(stderr,
                  "  %d nodes, %d loop closures accepted (%d attempts, %d rejected: %d match, "

@@ -52,9 +52,8 @@ void CorrelationGrid::build(const std::vector<MapPoint>& points, int levels) {
   build(points, -everywhere, everywhere, levels);
 }
 
-void CorrelationGrid::build(const std::vector<MapPoint>& points,
-                            const Eigen::Vector2d& region_min, const Eigen::Vector2d& region_max,
-                            int levels) {
+void CorrelationGrid::build(const std::vector<MapPoint>& points, const Eigen::Vector2d& region_min,
+                            const Eigen::Vector2d& region_max, int levels) {
   points_ = points;
   Eigen::Vector2d lo(std::numeric_limits<double>::max(), std::numeric_limits<double>::max());
   Eigen::Vector2d hi = -lo;
@@ -75,8 +74,7 @@ void CorrelationGrid::build(const std::vector<MapPoint>& points,
   build_box(lo, hi, levels);
 }
 
-void CorrelationGrid::build_box(const Eigen::Vector2d& lo, const Eigen::Vector2d& hi,
-                                int levels) {
+void CorrelationGrid::build_box(const Eigen::Vector2d& lo, const Eigen::Vector2d& hi, int levels) {
   levels = std::max(1, levels);
   const double res = options_.resolution_m;
   // Level h at x pools [x, x + 2^h): a window starting left of (below) the grid reads 0

@@ -10,9 +10,10 @@
 // Not real-time safe: build() resizes its buffers (they are reused, so a map of the same size
 // or smaller allocates nothing). Lookups are real-time safe.
 
-#include <Eigen/Core>
 #include <cstdint>
 #include <vector>
+
+#include <Eigen/Core>
 
 #include "core/common/pose2d.h"
 #include "maps/slam2d/scan_points.h"
@@ -31,9 +32,9 @@ void append_map_points(const core::Pose2D& pose, const ScanPoints& scan,
                        std::vector<MapPoint>& out);
 
 struct CorrelationGridOptions {
-  double resolution_m = 0.05;    ///< cell edge of level 0
-  double kernel_sigma_m = 0.05;  ///< σ of the return likelihood around each map point
-  double kernel_radius_m = 0.15; ///< cells farther than this from every point read 0
+  double resolution_m = 0.05;     ///< cell edge of level 0
+  double kernel_sigma_m = 0.05;   ///< σ of the return likelihood around each map point
+  double kernel_radius_m = 0.15;  ///< cells farther than this from every point read 0
   /// Largest grid edge in cells: a bigger local map is clipped (bounds the work and memory).
   int max_cells_per_side = 3000;
 };
@@ -111,7 +112,7 @@ class CorrelationGrid {
   std::vector<std::uint8_t> scratch_;
   std::vector<float> best_d2_;
   std::vector<std::uint8_t> kernel_lut_;  // value by quantised squared distance
-  double lut_scale_ = 0.0;               // LUT index per m²
+  double lut_scale_ = 0.0;                // LUT index per m²
 };
 
 }  // namespace incline::maps::slam2d

@@ -21,7 +21,7 @@ struct GridBuilderOptions {
   double clamp_log_odds = 5.0;
   double occupied_probability = 0.6;  ///< at or above: occupied (one hit is enough)
   double free_probability = 0.4;      ///< at or below: free (one miss is enough)
-  int max_cells = 40'000'000;          ///< refuse maps larger than this (bad poses)
+  int max_cells = 40'000'000;         ///< refuse maps larger than this (bad poses)
 };
 
 /// Builds the grid. `poses[i]` is the laser pose of `scans[i]` in the map frame.

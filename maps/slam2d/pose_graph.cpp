@@ -1,29 +1,38 @@
 #include "maps/slam2d/pose_graph.h"
 
+#include <cmath>
+#include <stdexcept>
+
 #include <Eigen/Dense>
 #include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
-#include <cmath>
-#include <stdexcept>
 
 namespace incline::maps::slam2d {
 
 const char* to_string(EdgeKind k) noexcept {
   switch (k) {
-    case EdgeKind::kOdometry: return "odometry";
-    case EdgeKind::kScanMatch: return "scan_match";
-    case EdgeKind::kLoopClosure: return "loop_closure";
+    case EdgeKind::kOdometry:
+      return "odometry";
+    case EdgeKind::kScanMatch:
+      return "scan_match";
+    case EdgeKind::kLoopClosure:
+      return "loop_closure";
   }
   return "unknown";
 }
 
 const char* to_string(SpaStatus s) noexcept {
   switch (s) {
-    case SpaStatus::kConverged: return "converged";
-    case SpaStatus::kMaxIterations: return "max_iterations";
-    case SpaStatus::kNothingToOptimize: return "nothing_to_optimize";
-    case SpaStatus::kDisconnected: return "disconnected";
-    case SpaStatus::kSolverFailed: return "solver_failed";
+    case SpaStatus::kConverged:
+      return "converged";
+    case SpaStatus::kMaxIterations:
+      return "max_iterations";
+    case SpaStatus::kNothingToOptimize:
+      return "nothing_to_optimize";
+    case SpaStatus::kDisconnected:
+      return "disconnected";
+    case SpaStatus::kSolverFailed:
+      return "solver_failed";
   }
   return "unknown";
 }

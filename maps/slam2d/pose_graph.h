@@ -12,12 +12,13 @@
 // bounded by max_iterations × one sparse factorisation (linear in the graph size for the
 // banded graphs of a building).
 
-#include <Eigen/Core>
-#include <Eigen/SparseCholesky>
-#include <Eigen/SparseCore>
 #include <cstdint>
 #include <memory>
 #include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/SparseCholesky>
+#include <Eigen/SparseCore>
 
 #include "core/common/pose2d.h"
 
@@ -42,8 +43,8 @@ struct PoseGraphEdge {
 
 struct SpaOptions {
   int max_iterations = 20;
-  double initial_lambda = 1e-5;      ///< LM damping, relative to the diagonal of H
-  double max_lambda = 1e8;           ///< give up raising the damping beyond this
+  double initial_lambda = 1e-5;         ///< LM damping, relative to the diagonal of H
+  double max_lambda = 1e8;              ///< give up raising the damping beyond this
   double min_relative_decrease = 1e-6;  ///< converged when the cost falls by less
   /// Huber width on √χ² of loop-closure edges (0 = plain least squares).
   double loop_huber_sigma = 0.0;

@@ -125,9 +125,8 @@ std::vector<Relation> derive_relations(const std::vector<TrajectoryPoint>& refer
     }
     if (best.i >= 0) pairs.push_back(best);
   }
-  std::sort(pairs.begin(), pairs.end(), [](const Pair& a, const Pair& b) {
-    return a.d < b.d || (a.d == b.d && a.i < b.i);
-  });
+  std::sort(pairs.begin(), pairs.end(),
+            [](const Pair& a, const Pair& b) { return a.d < b.d || (a.d == b.d && a.i < b.i); });
   if (static_cast<int>(pairs.size()) > options.revisit_max_count) {
     pairs.resize(static_cast<std::size_t>(std::max(0, options.revisit_max_count)));
   }

@@ -26,7 +26,7 @@ struct Relation {
 core::Expected<std::vector<Relation>> read_relations(const std::string& path);
 
 struct RelationScore {
-  int matched = 0;        ///< relations whose two timestamps were found
+  int matched = 0;  ///< relations whose two timestamps were found
   int unmatched = 0;
   double translation_mean_m = 0.0;
   double translation_std_m = 0.0;
@@ -37,8 +37,7 @@ struct RelationScore {
 
 /// Scores a trajectory; a relation's timestamp matches a trajectory point within `tolerance_s`.
 RelationScore evaluate_relations(const std::vector<TrajectoryPoint>& trajectory,
-                                 const std::vector<Relation>& relations,
-                                 double tolerance_s = 1e-4);
+                                 const std::vector<Relation>& relations, double tolerance_s = 1e-4);
 
 struct DeriveRelationsOptions {
   /// Relations between each scan and the next.

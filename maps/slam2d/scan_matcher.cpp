@@ -1,20 +1,26 @@
 #include "maps/slam2d/scan_matcher.h"
 
-#include <Eigen/Cholesky>
-#include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
 #include <limits>
+
+#include <Eigen/Cholesky>
+#include <Eigen/LU>
 
 namespace incline::maps::slam2d {
 
 const char* to_string(MatchStatus s) noexcept {
   switch (s) {
-    case MatchStatus::kOk: return "ok";
-    case MatchStatus::kTooFewPoints: return "too_few_points";
-    case MatchStatus::kEmptyMap: return "empty_map";
-    case MatchStatus::kBelowMinScore: return "below_min_score";
-    case MatchStatus::kAmbiguous: return "ambiguous";
+    case MatchStatus::kOk:
+      return "ok";
+    case MatchStatus::kTooFewPoints:
+      return "too_few_points";
+    case MatchStatus::kEmptyMap:
+      return "empty_map";
+    case MatchStatus::kBelowMinScore:
+      return "below_min_score";
+    case MatchStatus::kAmbiguous:
+      return "ambiguous";
   }
   return "unknown";
 }
@@ -48,8 +54,7 @@ double ScanMatcher::score(const ScanPoints& scan, const core::Pose2D& pose,
   const double s = std::sin(pose.yaw_rad);
   double sum = 0.0;
   for (const auto& p : scan.points) {
-    sum += map.likelihood(
-        {pose.x_m + c * p.x() - s * p.y(), pose.y_m + s * p.x() + c * p.y()});
+    sum += map.likelihood({pose.x_m + c * p.x() - s * p.y(), pose.y_m + s * p.x() + c * p.y()});
   }
   return sum / scan.size();
 }
@@ -84,8 +89,8 @@ void ScanMatcher::discretize(const ScanPoints& scan, const core::Pose2D& prior,
   window_cells_ = std::max(0, static_cast<int>(std::ceil(window.linear_m / resolution_)));
   const double reach = std::max(1.0, scan.max_point_range_m);
   // The rotation that moves the farthest point by one cell.
-  double step = std::acos(std::clamp(1.0 - resolution_ * resolution_ / (2.0 * reach * reach),
-                                     -1.0, 1.0));
+  double step =
+      std::acos(std::clamp(1.0 - resolution_ * resolution_ / (2.0 * reach * reach), -1.0, 1.0));
   step = std::clamp(step, options_.min_angular_step_rad, options_.max_angular_step_rad);
   const int half =
       window.angular_rad > 0.0 ? static_cast<int>(std::ceil(window.angular_rad / step)) : 0;
@@ -147,8 +152,7 @@ bool ScanMatcher::excluded(const Candidate& c, int level) const noexcept {
 }
 
 void ScanMatcher::search(const CorrelationGrid& map, int level, std::vector<Candidate>& candidates,
-                         float& best, Candidate& best_candidate, bool exclude,
-                         bool stop_at_first) {
+                         float& best, Candidate& best_candidate, bool exclude, bool stop_at_first) {
   for (const Candidate& c : candidates) {
     if (c.score <= best) break;  // sorted: nothing below can win
     if (exclude && excluded(c, level)) continue;
@@ -296,9 +300,9 @@ void ScanMatcher::refine(const ScanPoints& scan, const core::Pose2D& prior,
       }
       ++inliers;
       const double r = m.normal.dot(d);
-      const Eigen::Vector3d jac(m.normal.x(), m.normal.y(),
-                                m.normal.dot(Eigen::Vector2d(-s * p.x() - c * p.y(),
-                                                             c * p.x() - s * p.y())));
+      const Eigen::Vector3d jac(
+          m.normal.x(), m.normal.y(),
+          m.normal.dot(Eigen::Vector2d(-s * p.x() - c * p.y(), c * p.x() - s * p.y())));
       const double ar = std::abs(r);
       const double w = ar <= huber ? 1.0 : huber / ar;
       h_scan.noalias() += w * jac * jac.transpose();
@@ -328,10 +332,10 @@ void ScanMatcher::refine(const ScanPoints& scan, const core::Pose2D& prior,
   }
   result.refine_iterations = it;
   const Eigen::Vector3d shift = x - start;
-  const bool usable = it > 0 && inliers >= 3 && x.allFinite() &&
-                      shift.head<2>().norm() <= options_.refine_max_shift_m &&
-                      std::abs(core::normalize_angle(shift.z())) <=
-                          options_.refine_max_rotation_rad;
+  const bool usable =
+      it > 0 && inliers >= 3 && x.allFinite() &&
+      shift.head<2>().norm() <= options_.refine_max_shift_m &&
+      std::abs(core::normalize_angle(shift.z())) <= options_.refine_max_rotation_rad;
   if (usable) {
     result.pose = {x.x(), x.y(), core::normalize_angle(x.z())};
     result.refined = true;

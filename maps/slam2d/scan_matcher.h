@@ -14,9 +14,10 @@
 // warm-up a match with windows and scans no larger than before allocates nothing. Work is
 // bounded by the window, the angular step and the number of points.
 
-#include <Eigen/Core>
 #include <cstdint>
 #include <vector>
+
+#include <Eigen/Core>
 
 #include "core/common/pose2d.h"
 #include "maps/slam2d/correlation_grid.h"
@@ -59,13 +60,13 @@ struct ScanMatcherOptions {
   double refine_prior_angular_std_rad = 0.2;
 
   // --- covariance ---
-  double point_std_m = 0.01;       ///< floor of the per-point residual std
+  double point_std_m = 0.01;  ///< floor of the per-point residual std
   /// Neighbouring beams' errors are correlated (shared surface, shared pose of the map
   /// scans): the Laplace covariance is multiplied by this.
   double covariance_scale = 20.0;
-  double min_linear_std_m = 0.01;     ///< added in quadrature
-  double min_angular_std_rad = 0.003; ///< added in quadrature
-  double max_linear_std_m = 1.0;      ///< unobservable directions saturate here
+  double min_linear_std_m = 0.01;      ///< added in quadrature
+  double min_angular_std_rad = 0.003;  ///< added in quadrature
+  double max_linear_std_m = 1.0;       ///< unobservable directions saturate here
   double max_angular_std_rad = 0.3;
 
   // --- uniqueness (0 disables) ---
@@ -84,21 +85,21 @@ struct SearchWindow {
 
 enum class MatchStatus {
   kOk,
-  kTooFewPoints,    ///< the scan has fewer usable points than min_points
-  kEmptyMap,        ///< the local map has no points
-  kBelowMinScore,   ///< best pose scores below min_score (pose still reported)
-  kAmbiguous,       ///< another peak in the window scores nearly as well
+  kTooFewPoints,   ///< the scan has fewer usable points than min_points
+  kEmptyMap,       ///< the local map has no points
+  kBelowMinScore,  ///< best pose scores below min_score (pose still reported)
+  kAmbiguous,      ///< another peak in the window scores nearly as well
 };
 
 [[nodiscard]] const char* to_string(MatchStatus s) noexcept;
 
 struct MatchResult {
   MatchStatus status = MatchStatus::kEmptyMap;
-  core::Pose2D pose;                 ///< the sensor pose in the map frame
+  core::Pose2D pose;  ///< the sensor pose in the map frame
   /// Covariance of (x, y, yaw) in the map frame (m², m·rad, rad²).
   Eigen::Matrix3d covariance = Eigen::Matrix3d::Identity();
-  double score = 0.0;         ///< mean likelihood of the points at `pose`, 0..1
-  double lattice_score = 0.0; ///< best score of the lattice search (with the prior penalty)
+  double score = 0.0;            ///< mean likelihood of the points at `pose`, 0..1
+  double lattice_score = 0.0;    ///< best score of the lattice search (with the prior penalty)
   double runner_up_score = 0.0;  ///< best rival peak found (when the check ran)
   double inlier_fraction = 0.0;  ///< points with a correspondence within the max distance
   double residual_rms_m = 0.0;   ///< point-to-line RMS of the inliers

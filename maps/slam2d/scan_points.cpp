@@ -40,9 +40,9 @@ ScanPointsStatus extract_scan_points(const core::LaserScan& scan, const ScanPoin
   }
   const auto sensor_max = static_cast<double>(scan.range_max_m);
   const auto sensor_min = static_cast<double>(scan.range_min_m);
-  const double max_range = std::min(
-      options.max_range_m,
-      std::isfinite(sensor_max) && sensor_max > 0.0 ? sensor_max : options.max_range_m);
+  const double max_range =
+      std::min(options.max_range_m,
+               std::isfinite(sensor_max) && sensor_max > 0.0 ? sensor_max : options.max_range_m);
   const double min_range =
       std::max(options.min_range_m, std::isfinite(sensor_min) ? sensor_min : 0.0);
   out.points.reserve(static_cast<std::size_t>(scan.count));

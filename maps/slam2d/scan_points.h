@@ -3,8 +3,9 @@
 // matcher and the content of the local maps. Not real-time safe (the vectors may grow; they
 // are reused across calls, so after warm-up no allocation happens for scans of the same size).
 
-#include <Eigen/Core>
 #include <vector>
+
+#include <Eigen/Core>
 
 #include "core/common/laser_scan.h"
 
@@ -36,8 +37,8 @@ struct ScanPointsOptions {
 
 enum class ScanPointsStatus {
   kOk,
-  kTooManyBeams,      ///< count outside 0..LaserScan::kMaxBeams
-  kBadGeometry,       ///< non-finite angle_min or angle_increment
+  kTooManyBeams,  ///< count outside 0..LaserScan::kMaxBeams
+  kBadGeometry,   ///< non-finite angle_min or angle_increment
 };
 
 /// Points of one scan in the sensor frame with, when the neighbourhood is a line, the unit
@@ -46,7 +47,7 @@ struct ScanPoints {
   std::vector<Eigen::Vector2d> points;
   std::vector<Eigen::Vector2d> normals;  ///< (0,0) where has_normal is false
   std::vector<unsigned char> has_normal;
-  double max_point_range_m = 0.0;        ///< range of the farthest point kept
+  double max_point_range_m = 0.0;  ///< range of the farthest point kept
 
   [[nodiscard]] int size() const noexcept { return static_cast<int>(points.size()); }
   void clear() noexcept {

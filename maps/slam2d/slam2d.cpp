@@ -1,13 +1,14 @@
 #include "maps/slam2d/slam2d.h"
 
-#include <Eigen/Cholesky>
-#include <Eigen/Eigenvalues>
-#include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
 #include <ctime>
 #include <stdexcept>
 #include <unordered_set>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <Eigen/LU>
 
 namespace incline::maps::slam2d {
 
@@ -34,23 +35,34 @@ class StageTimer {
 
 const char* to_string(ScanStatus s) noexcept {
   switch (s) {
-    case ScanStatus::kNodeAdded: return "node_added";
-    case ScanStatus::kTracked: return "tracked";
-    case ScanStatus::kOdometryOnly: return "odometry_only";
-    case ScanStatus::kBadOdometry: return "bad_odometry";
-    case ScanStatus::kBadScan: return "bad_scan";
+    case ScanStatus::kNodeAdded:
+      return "node_added";
+    case ScanStatus::kTracked:
+      return "tracked";
+    case ScanStatus::kOdometryOnly:
+      return "odometry_only";
+    case ScanStatus::kBadOdometry:
+      return "bad_odometry";
+    case ScanStatus::kBadScan:
+      return "bad_scan";
   }
   return "unknown";
 }
 
 const char* to_string(LoopDecision d) noexcept {
   switch (d) {
-    case LoopDecision::kAccepted: return "accepted";
-    case LoopDecision::kRejectedMatch: return "rejected_match";
-    case LoopDecision::kRejectedCovariance: return "rejected_covariance";
-    case LoopDecision::kRejectedInconsistent: return "rejected_inconsistent";
-    case LoopDecision::kRejectedResidual: return "rejected_residual";
-    case LoopDecision::kInvalid: return "invalid";
+    case LoopDecision::kAccepted:
+      return "accepted";
+    case LoopDecision::kRejectedMatch:
+      return "rejected_match";
+    case LoopDecision::kRejectedCovariance:
+      return "rejected_covariance";
+    case LoopDecision::kRejectedInconsistent:
+      return "rejected_inconsistent";
+    case LoopDecision::kRejectedResidual:
+      return "rejected_residual";
+    case LoopDecision::kInvalid:
+      return "invalid";
   }
   return "unknown";
 }
@@ -86,8 +98,7 @@ std::vector<Eigen::Vector3f> voxel_downsample(const std::vector<Eigen::Vector3f>
     // 21 bits per axis: ±52 km at 5 cm voxels, far beyond a building.
     auto key = [&](float v) {
       return static_cast<std::uint64_t>(
-                 static_cast<std::int64_t>(std::floor(static_cast<double>(v) * inv)) +
-                                        (1 << 20)) &
+                 static_cast<std::int64_t>(std::floor(static_cast<double>(v) * inv)) + (1 << 20)) &
              0x1FFFFFu;
     };
     const std::uint64_t k = (key(p.x()) << 42) | (key(p.y()) << 21) | key(p.z());
@@ -129,15 +140,15 @@ std::optional<core::Pose2D> Slam2D::laser_pose_at(std::int64_t stamp_ns) const {
   if (scans_.empty() || stamp_ns < scans_.front().stamp_ns || stamp_ns > scans_.back().stamp_ns) {
     return std::nullopt;
   }
-  const auto it = std::lower_bound(
-      scans_.begin(), scans_.end(), stamp_ns,
-      [](const ScanRef& s, std::int64_t t) { return s.stamp_ns < t; });
+  const auto it = std::lower_bound(scans_.begin(), scans_.end(), stamp_ns,
+                                   [](const ScanRef& s, std::int64_t t) { return s.stamp_ns < t; });
   const int hi = static_cast<int>(it - scans_.begin());
   if (it->stamp_ns == stamp_ns || hi == 0) return scan_pose(hi);
   const core::Pose2D a = scan_pose(hi - 1);
   const core::Pose2D b = scan_pose(hi);
-  const double f = static_cast<double>(stamp_ns - scans_[static_cast<std::size_t>(hi - 1)].stamp_ns) /
-                   static_cast<double>(it->stamp_ns - scans_[static_cast<std::size_t>(hi - 1)].stamp_ns);
+  const double f =
+      static_cast<double>(stamp_ns - scans_[static_cast<std::size_t>(hi - 1)].stamp_ns) /
+      static_cast<double>(it->stamp_ns - scans_[static_cast<std::size_t>(hi - 1)].stamp_ns);
   // Along the relative motion, so the heading interpolates the short way round.
   const core::Pose2D d = core::between(a, b);
   return core::compose(a, {f * d.x_m, f * d.y_m, f * d.yaw_rad});
@@ -344,8 +355,8 @@ void Slam2D::find_loop_closures(int node, ScanUpdate& update) {
       break;  // travel grows with the index: the rest are too recent
     }
     const core::Pose2D& p = graph_.pose(i);
-    const double d2 = (p.x_m - here.x_m) * (p.x_m - here.x_m) +
-                      (p.y_m - here.y_m) * (p.y_m - here.y_m);
+    const double d2 =
+        (p.x_m - here.x_m) * (p.x_m - here.x_m) + (p.y_m - here.y_m) * (p.y_m - here.y_m);
     if (d2 > r2) continue;
     if (i != prev + 1 || runs.empty()) {
       runs.push_back({i, d2});
@@ -377,8 +388,8 @@ void Slam2D::find_loop_closures(int node, ScanUpdate& update) {
       const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(s.topLeftCorner<2, 2>());
       const double lin = std::sqrt(std::max(0.0, eig.eigenvalues().maxCoeff()));
       const double ang = std::sqrt(std::max(0.0, s(2, 2)));
-      window.linear_m = std::min(window.linear_m, options_.loop_min_linear_window_m +
-                                                      options_.loop_window_sigmas * lin);
+      window.linear_m = std::min(
+          window.linear_m, options_.loop_min_linear_window_m + options_.loop_window_sigmas * lin);
       window.angular_rad = std::min(window.angular_rad, options_.loop_min_angular_window_rad +
                                                             options_.loop_window_sigmas * ang);
     }
@@ -386,9 +397,8 @@ void Slam2D::find_loop_closures(int node, ScanUpdate& update) {
     int first = std::max(0, anchor - options_.loop_chain_half_nodes);
     int last = anchor + options_.loop_chain_half_nodes;
     // Keep the loop map out of the recent past.
-    while (last > anchor &&
-           cur.travel_m - nodes_[static_cast<std::size_t>(last)].travel_m <
-               options_.loop_min_travel_m) {
+    while (last > anchor && cur.travel_m - nodes_[static_cast<std::size_t>(last)].travel_m <
+                                options_.loop_min_travel_m) {
       --last;
     }
     {
@@ -407,9 +417,9 @@ void Slam2D::find_loop_closures(int node, ScanUpdate& update) {
     }
     LoopDecision decision = LoopDecision::kRejectedMatch;
     if (m.status == MatchStatus::kOk) {
-      const double lin = std::sqrt(
-          std::max(m.covariance(0, 0), m.covariance(1, 1)) +
-          std::abs(m.covariance(0, 1)));  // bounds the larger axis of the 2x2 ellipse
+      const double lin =
+          std::sqrt(std::max(m.covariance(0, 0), m.covariance(1, 1)) +
+                    std::abs(m.covariance(0, 1)));  // bounds the larger axis of the 2x2 ellipse
       const double ang = std::sqrt(m.covariance(2, 2));
       if (lin > options_.loop_max_linear_std_m || ang > options_.loop_max_angular_std_rad) {
         decision = LoopDecision::kRejectedCovariance;
@@ -435,10 +445,17 @@ void Slam2D::find_loop_closures(int node, ScanUpdate& update) {
       }
     }
     switch (decision) {
-      case LoopDecision::kRejectedMatch: ++stats_.loops_rejected_match; break;
-      case LoopDecision::kRejectedCovariance: ++stats_.loops_rejected_covariance; break;
-      case LoopDecision::kRejectedInconsistent: ++stats_.loops_rejected_inconsistent; break;
-      default: break;
+      case LoopDecision::kRejectedMatch:
+        ++stats_.loops_rejected_match;
+        break;
+      case LoopDecision::kRejectedCovariance:
+        ++stats_.loops_rejected_covariance;
+        break;
+      case LoopDecision::kRejectedInconsistent:
+        ++stats_.loops_rejected_inconsistent;
+        break;
+      default:
+        break;
     }
     if (decision != LoopDecision::kAccepted) ++update.loops_rejected;
   }
@@ -453,9 +470,9 @@ bool Slam2D::pairwise_consistent(const PoseGraphEdge& a, const PoseGraphEdge& b)
   // a.from → a.to (a's measurement) → b.to (the graph, recent side) → b.from (b's measurement
   // backwards) → a.from (the graph, old side): the identity when both closures are right.
   const core::Pose2D cycle = core::compose(
-      core::compose(core::compose(a.measurement, core::between(graph_.pose(a.to),
-                                                                graph_.pose(b.to))),
-                    core::inverse(b.measurement)),
+      core::compose(
+          core::compose(a.measurement, core::between(graph_.pose(a.to), graph_.pose(b.to))),
+          core::inverse(b.measurement)),
       core::between(graph_.pose(b.from), graph_.pose(a.from)));
   return std::hypot(cycle.x_m, cycle.y_m) <= options_.loop_group_max_linear_m &&
          std::abs(cycle.yaw_rad) <= options_.loop_group_max_angular_rad;
@@ -473,7 +490,8 @@ std::vector<PoseGraphEdge> Slam2D::pend_inconsistent(const PoseGraphEdge& edge, 
     const PoseGraphEdge& cand = pending_[k].edge;
     if (!pairwise_consistent(edge, cand)) continue;
     bool with_all = true;
-    for (std::size_t m : members) with_all = with_all && pairwise_consistent(pending_[m].edge, cand);
+    for (std::size_t m : members)
+      with_all = with_all && pairwise_consistent(pending_[m].edge, cand);
     if (with_all) members.push_back(k);
   }
   if (static_cast<int>(members.size()) + 1 < options_.loop_group_min_size) {

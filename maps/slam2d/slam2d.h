@@ -18,11 +18,12 @@
 // Threading: not thread-safe; one thread (the map/plan thread) owns an instance. Not
 // real-time safe (allocates as the graph grows).
 
-#include <Eigen/Core>
 #include <cstdint>
 #include <memory>
 #include <optional>
 #include <vector>
+
+#include <Eigen/Core>
 
 #include "core/common/laser_scan.h"
 #include "core/common/pose2d.h"
@@ -54,11 +55,11 @@ struct Slam2DOptions {
   SpaOptions spa;
 
   // --- nodes ---
-  double node_min_travel_m = 0.2;      ///< a scan becomes a node when it moved this far
+  double node_min_travel_m = 0.2;         ///< a scan becomes a node when it moved this far
   double node_min_rotation_rad = 0.1745;  ///< ... or turned this much (10°) since the last node
 
   // --- local map ---
-  int local_map_nodes = 10;            ///< newest nodes whose scans form the local map
+  int local_map_nodes = 10;              ///< newest nodes whose scans form the local map
   double local_map_max_travel_m = 10.0;  ///< ... within this path length of the newest
   /// The local map covers where the scan can reach plus this slack, so the next scans that
   /// are not nodes reuse it.
@@ -76,7 +77,7 @@ struct Slam2DOptions {
   double loop_window_sigmas = 6.0;
   double loop_min_linear_window_m = 0.3;
   double loop_min_angular_window_rad = 0.1;
-  double loop_max_linear_std_m = 0.05; ///< covariance gate (largest axis)
+  double loop_max_linear_std_m = 0.05;  ///< covariance gate (largest axis)
   double loop_max_angular_std_rad = 0.02;
   /// Consistency with the graph (normalised innovation χ², 3 dof). 0 disables.
   double loop_max_innovation_chi2 = 50.0;
@@ -108,11 +109,11 @@ std::vector<Eigen::Vector3f> voxel_downsample(const std::vector<Eigen::Vector3f>
                                               double voxel_m);
 
 enum class ScanStatus {
-  kNodeAdded,      ///< matched (or first scan) and made a node
-  kTracked,        ///< matched, not far enough from the last node to be one
-  kOdometryOnly,   ///< the match failed: pose from odometry (a node if it moved enough)
-  kBadOdometry,    ///< non-finite odometry: the scan was ignored
-  kBadScan,        ///< beam count or angles invalid: the scan was ignored
+  kNodeAdded,     ///< matched (or first scan) and made a node
+  kTracked,       ///< matched, not far enough from the last node to be one
+  kOdometryOnly,  ///< the match failed: pose from odometry (a node if it moved enough)
+  kBadOdometry,   ///< non-finite odometry: the scan was ignored
+  kBadScan,       ///< beam count or angles invalid: the scan was ignored
 };
 
 [[nodiscard]] const char* to_string(ScanStatus s) noexcept;
@@ -120,24 +121,24 @@ enum class ScanStatus {
 struct ScanUpdate {
   ScanStatus status = ScanStatus::kBadScan;
   MatchStatus match_status = MatchStatus::kEmptyMap;
-  core::Pose2D pose;         ///< the laser pose in the map frame after this scan
-  int scan_index = -1;       ///< position of the scan in the trajectory (-1 when ignored)
-  int node = -1;             ///< node made from this scan, or -1
+  core::Pose2D pose;    ///< the laser pose in the map frame after this scan
+  int scan_index = -1;  ///< position of the scan in the trajectory (-1 when ignored)
+  int node = -1;        ///< node made from this scan, or -1
   double match_score = 0.0;
   int loop_attempts = 0;
   int loops_accepted = 0;
   int loops_rejected = 0;
-  bool optimized = false;    ///< SPA ran (poses of older nodes may have moved)
+  bool optimized = false;  ///< SPA ran (poses of older nodes may have moved)
 };
 
 /// What happened to one loop-closure candidate.
 enum class LoopDecision {
   kAccepted,
-  kRejectedMatch,        ///< no acceptable match (score, ambiguity)
-  kRejectedCovariance,   ///< the match is not precise enough
-  kRejectedInconsistent, ///< innovation χ² too large: contradicts the graph
-  kRejectedResidual,     ///< after optimisation its residual stayed too large
-  kInvalid,              ///< bad node indices or non-finite values
+  kRejectedMatch,         ///< no acceptable match (score, ambiguity)
+  kRejectedCovariance,    ///< the match is not precise enough
+  kRejectedInconsistent,  ///< innovation χ² too large: contradicts the graph
+  kRejectedResidual,      ///< after optimisation its residual stayed too large
+  kInvalid,               ///< bad node indices or non-finite values
 };
 
 [[nodiscard]] const char* to_string(LoopDecision d) noexcept;
@@ -267,8 +268,8 @@ class Slam2D {
     int node = 0;  // node whose search found it
   };
   std::vector<PendingClosure> pending_;
-  core::Pose2D last_pose_;       // map pose of the previous scan
-  core::Pose2D last_odom_;       // laser odometry of the previous scan
+  core::Pose2D last_pose_;  // map pose of the previous scan
+  core::Pose2D last_odom_;  // laser odometry of the previous scan
   std::uint64_t graph_version_ = 0;
   SlamStatistics stats_;
 };

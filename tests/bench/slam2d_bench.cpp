@@ -9,14 +9,14 @@
 // CPU times are of this thread (clock_gettime(CLOCK_THREAD_CPUTIME_ID)), so they hold up on
 // a loaded machine better than wall times.
 
-#include <benchmark/benchmark.h>
-
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
 #include <filesystem>
 #include <map>
+
+#include <benchmark/benchmark.h>
 
 #include "maps/carmen/carmen_log.h"
 #include "maps/slam2d/offline_slam.h"
@@ -130,8 +130,9 @@ MatchCase make_case(const SearchWindow& window, int first, int count) {
   auto s = to_laser_scan(odo->scans[static_cast<std::size_t>(q)]);
   extract_scan_points(*s, o.points, c.scan);
   const auto& prev = odo->scans[static_cast<std::size_t>(q - 1)];
-  c.prior = incline::core::compose(ref->scans[static_cast<std::size_t>(q - 1)].pose,
-                                   incline::core::between(prev.odom, odo->scans[static_cast<std::size_t>(q)].odom));
+  c.prior = incline::core::compose(
+      ref->scans[static_cast<std::size_t>(q - 1)].pose,
+      incline::core::between(prev.odom, odo->scans[static_cast<std::size_t>(q)].odom));
   Eigen::Vector2d lo;
   Eigen::Vector2d hi;
   ScanMatcher::query_region(c.scan, c.prior, window, lo, hi);

@@ -4,11 +4,11 @@
 // gets each scan with the odometry interpolated at the scan's time, as the map/plan thread
 // would. The SLAM never sees the truth; the evaluation compares afterwards.
 
-#include <gtest/gtest.h>
-
 #include <cmath>
 #include <cstdio>
 #include <deque>
+
+#include <gtest/gtest.h>
 
 #include "drivers/hokuyo/hokuyo_driver.h"
 #include "drivers/segway/segway_driver.h"
@@ -42,9 +42,9 @@ bool pose_at(const Samples& s, std::int64_t t, Get get, Pose2D& out) {
   }
   const auto& b = *it;
   const auto& a = *(it - 1);
-  const double f = b.first == a.first ? 0.0
-                                      : static_cast<double>(t - a.first) /
-                                            static_cast<double>(b.first - a.first);
+  const double f = b.first == a.first
+                       ? 0.0
+                       : static_cast<double>(t - a.first) / static_cast<double>(b.first - a.first);
   out = interpolate(get(a), get(b), f);
   return true;
 }
@@ -128,8 +128,8 @@ CafeRun run_cafe_tour(const Slam2DOptions& options) {
     // extrapolation), as the map/plan thread would.
     while (!pending.empty()) {
       Pose2D odom;
-      if (!pose_at(odom_history, pending.front().first,
-                   [](const auto& e) { return e.second; }, odom)) {
+      if (!pose_at(
+              odom_history, pending.front().first, [](const auto& e) { return e.second; }, odom)) {
         if (!odom_history.empty() && pending.front().first < odom_history.front().first) {
           pending.erase(pending.begin());  // older than any odometry: drop
           continue;
@@ -155,9 +155,12 @@ CafeRun run_cafe_tour(const Slam2DOptions& options) {
   for (const auto& ts : s.evaluation().trajectory()) truth.emplace_back(ts.t_ns, ts.pose.planar());
   for (std::size_t i = 0; i < stamps.size(); ++i) {
     Pose2D t;
-    if (!pose_at(truth, stamps[i], [](const auto& e) { return e.second; }, t)) continue;
+    if (!pose_at(
+            truth, stamps[i], [](const auto& e) { return e.second; }, t))
+      continue;
     out.truth.push_back(t);
-    out.slam.push_back(core::compose(slam.scan_pose(static_cast<int>(i)), core::inverse(laser_in_base)));
+    out.slam.push_back(
+        core::compose(slam.scan_pose(static_cast<int>(i)), core::inverse(laser_in_base)));
     out.odom.push_back(odom_at_scan[i]);
   }
   out.stats = slam.statistics();
@@ -175,14 +178,15 @@ TEST(Slam2DCafe, MappingTourRmsErrorWithinThreeCentimetres) {
   const double slam_rms = ate_rms(r.slam, r.truth);
   const double odom_rms = ate_rms(r.odom, r.truth);
   const auto& st = r.stats;
-  std::printf("cafe tour: %.1f m, %zu scans, %d nodes, %d loop closures; ATE RMS slam %.4f m, "
-              "odometry %.4f m; SLAM CPU %.2f s (local map %.2f, match %.2f, loop map %.2f, "
-              "loop match %.2f, consistency %.2f, SPA %.2f)\n",
-              r.distance_m, r.slam.size(), r.nodes, st.loops_accepted, slam_rms, odom_rms,
-              st.local_map_s + st.local_match_s + st.loop_map_s + st.loop_match_s +
-                  st.consistency_s + st.optimize_s,
-              st.local_map_s, st.local_match_s, st.loop_map_s, st.loop_match_s, st.consistency_s,
-              st.optimize_s);
+  std::printf(
+      "cafe tour: %.1f m, %zu scans, %d nodes, %d loop closures; ATE RMS slam %.4f m, "
+      "odometry %.4f m; SLAM CPU %.2f s (local map %.2f, match %.2f, loop map %.2f, "
+      "loop match %.2f, consistency %.2f, SPA %.2f)\n",
+      r.distance_m, r.slam.size(), r.nodes, st.loops_accepted, slam_rms, odom_rms,
+      st.local_map_s + st.local_match_s + st.loop_map_s + st.loop_match_s + st.consistency_s +
+          st.optimize_s,
+      st.local_map_s, st.local_match_s, st.loop_map_s, st.loop_match_s, st.consistency_s,
+      st.optimize_s);
   RecordProperty("ate_rms_m", std::to_string(slam_rms));
   RecordProperty("odometry_ate_rms_m", std::to_string(odom_rms));
   EXPECT_LE(slam_rms, 0.03);

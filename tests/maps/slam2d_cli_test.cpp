@@ -1,18 +1,18 @@
 // `incline slam` as a user runs it (../shared/spec/cli.md): exit codes, warnings that name the
 // line, the trajectory and map files, --known-poses and --json.
 
-#include <gtest/gtest.h>
-
-#include <nlohmann/json.hpp>
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <numbers>
-#include <cmath>
-#include <algorithm>
 #include <sstream>
 #include <string>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 #include <sys/wait.h>
 
 #include "maps/carmen/carmen_log.h"
@@ -135,7 +135,8 @@ TEST_F(SlamCliTest, EmptyLogAndLogWithoutLaserExitTwo) {
   const CliRun empty = run(write("empty.log", "") + " --out " + path("t.txt"));
   EXPECT_EQ(empty.exit_code, 2);
   EXPECT_NE(empty.err.find("empty.log"), std::string::npos) << empty.err;
-  const CliRun odom = run(write("odom.log", "ODOM 0 0 0 0 0 0 1 h 1\n") + " --out " + path("t.txt"));
+  const CliRun odom =
+      run(write("odom.log", "ODOM 0 0 0 0 0 0 1 h 1\n") + " --out " + path("t.txt"));
   EXPECT_EQ(odom.exit_code, 2);
   EXPECT_NE(odom.err.find("no laser lines"), std::string::npos) << odom.err;
   // Only malformed laser lines: the reason names the first of them.

@@ -2,11 +2,11 @@
 // scored with the relation metric, a deliberately wrong closure injected into the finished
 // Intel graph, and CSAIL against relations derived from its published solution.
 
-#include <gtest/gtest.h>
-
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+
+#include <gtest/gtest.h>
 
 #include "maps/carmen/carmen_log.h"
 #include "maps/slam2d/offline_slam.h"

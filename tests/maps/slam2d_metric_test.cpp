@@ -2,14 +2,14 @@
 // the shared Intel data against the figures of the independent checker
 // (../shared/tools/relations_metric.py), and its power to reject a corrupted trajectory.
 
-#include <gtest/gtest.h>
-
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <numbers>
 #include <random>
+
+#include <gtest/gtest.h>
 
 #include "maps/carmen/carmen_log.h"
 #include "maps/slam2d/relation_metric.h"
@@ -72,7 +72,8 @@ TEST(RelationMetric, TimestampToleranceBothSides) {
 }
 
 TEST(RelationMetric, MeanAndPopulationStd) {
-  const std::vector<TrajectoryPoint> t = {{1.0, {}}, {2.0, {1.0, 0.0, 0.0}}, {3.0, {3.0, 0.0, 0.0}}};
+  const std::vector<TrajectoryPoint> t = {
+      {1.0, {}}, {2.0, {1.0, 0.0, 0.0}}, {3.0, {3.0, 0.0, 0.0}}};
   // Relations claim both steps are 1.5 m: errors 0.5 and 0.5 → mean 0.5, std 0; then 1 m and
   // 2 m claimed 0 m: errors 1, 2 → mean 1.5, std 0.5.
   EXPECT_NEAR(evaluate_relations(t, {{1, 2, {1.5, 0, 0}}, {2, 3, {1.5, 0, 0}}}).translation_std_m,

@@ -1,20 +1,22 @@
 // Unit tests of maps/slam2d on synthetic worlds (tests/maps/slam2d_test_world.h): scan points,
 // the correlation grid, the scan matcher, the pose graph and SPA, and the Slam2D loop.
 
-#include <gtest/gtest.h>
+#include "maps/slam2d/slam2d.h"
 
-#include <Eigen/Dense>
 #include <cmath>
 #include <memory>
 #include <numbers>
 #include <random>
+
+#include <Eigen/Dense>
+#include <gtest/gtest.h>
 
 #include "maps/slam2d/correlation_grid.h"
 #include "maps/slam2d/grid_builder.h"
 #include "maps/slam2d/pose_graph.h"
 #include "maps/slam2d/scan_matcher.h"
 #include "maps/slam2d/scan_points.h"
-#include "maps/slam2d/slam2d.h"
+
 #include "tests/maps/slam2d_test_world.h"
 
 namespace incline::maps::slam2d {
@@ -26,8 +28,12 @@ using testing::TestWorld;
 
 constexpr double kDeg = std::numbers::pi / 180.0;
 
-double trans_err(const Pose2D& a, const Pose2D& b) { return std::hypot(a.x_m - b.x_m, a.y_m - b.y_m); }
-double rot_err(const Pose2D& a, const Pose2D& b) { return std::abs(core::angle_diff(a.yaw_rad, b.yaw_rad)); }
+double trans_err(const Pose2D& a, const Pose2D& b) {
+  return std::hypot(a.x_m - b.x_m, a.y_m - b.y_m);
+}
+double rot_err(const Pose2D& a, const Pose2D& b) {
+  return std::abs(core::angle_diff(a.yaw_rad, b.yaw_rad));
+}
 
 ScanPoints points_of(const core::LaserScan& s, const ScanPointsOptions& o = {}) {
   ScanPoints p;
@@ -75,9 +81,9 @@ TEST(ScanPoints, DropsInvalidAndOutOfRangeReadings) {
   s.count = 6;
   s.ranges_m[0] = 1.0f;
   s.ranges_m[1] = core::LaserScan::kInvalid;
-  s.ranges_m[2] = 0.05f;   // below the sensor minimum
-  s.ranges_m[3] = 12.0f;   // beyond the sensor maximum
-  s.ranges_m[4] = 8.0f;    // beyond the options' maximum below
+  s.ranges_m[2] = 0.05f;  // below the sensor minimum
+  s.ranges_m[3] = 12.0f;  // beyond the sensor maximum
+  s.ranges_m[4] = 8.0f;   // beyond the options' maximum below
   s.ranges_m[5] = 2.0f;
   ScanPointsOptions o;
   o.max_range_m = 7.5;
@@ -113,9 +119,9 @@ TEST(ScanPoints, DenseScansAreThinnedSparseOnesAreNot) {
   ASSERT_GT(p.size(), 50);
   ASSERT_LT(p.size(), 100);  // the wall is 4 m long: about 80 points at 5 cm
   for (int i = 1; i < p.size(); ++i) {
-    EXPECT_GE((p.points[static_cast<std::size_t>(i)] - p.points[static_cast<std::size_t>(i - 1)])
-                  .norm(),
-              0.05 - 1e-9);
+    EXPECT_GE(
+        (p.points[static_cast<std::size_t>(i)] - p.points[static_cast<std::size_t>(i - 1)]).norm(),
+        0.05 - 1e-9);
     EXPECT_TRUE(p.has_normal[static_cast<std::size_t>(i)]);  // fitted before thinning
   }
   // Below the point count the scan is kept whole.
@@ -178,7 +184,8 @@ TEST(CorrelationGrid, LevelsAreExactMaxPoolsAndNearestIsNearest) {
       for (int x = -20; x < g.width(); x += 3) {
         int best = 0;
         for (int dy = 0; dy < (1 << h); ++dy) {
-          for (int dx = 0; dx < (1 << h); ++dx) best = std::max<int>(best, g.value(0, x + dx, y + dy));
+          for (int dx = 0; dx < (1 << h); ++dx)
+            best = std::max<int>(best, g.value(0, x + dx, y + dy));
         }
         ASSERT_EQ(g.value(h, x, y), best) << "level " << h << " at " << x << "," << y;
       }
@@ -359,8 +366,8 @@ TEST(ScanMatcher, RepeatedStructureIsAmbiguousUniqueIsNot) {
   lm.max_range_m = 4.0;
   ScanMatcher m(o);
   // The map covers more than the scan does, so a scan shifted by one period still lies on it.
-  const CorrelationGrid g =
-      map_of(w, {{-4.0, 0.0, 0.0}, {0.0, 0.0, 0.0}, {4.0, 0.0, 0.0}}, m.levels_needed(0.05), {}, lm);
+  const CorrelationGrid g = map_of(w, {{-4.0, 0.0, 0.0}, {0.0, 0.0, 0.0}, {4.0, 0.0, 0.0}},
+                                   m.levels_needed(0.05), {}, lm);
   const Pose2D truth{0.2, 0.0, 0.0};
   const ScanPoints scan = points_of(w.scan(truth, lm, 2));
   const MatchResult r = m.match(scan, truth, g);
@@ -458,7 +465,8 @@ SquareLoop square_loop(bool close) {
 
 double max_error(const PoseGraph& g, const std::vector<Pose2D>& truth) {
   double m = 0.0;
-  for (int i = 0; i < g.node_count(); ++i) m = std::max(m, trans_err(g.pose(i), truth[static_cast<std::size_t>(i)]));
+  for (int i = 0; i < g.node_count(); ++i)
+    m = std::max(m, trans_err(g.pose(i), truth[static_cast<std::size_t>(i)]));
   return m;
 }
 
@@ -494,7 +502,7 @@ TEST(Spa, HuberKernelLimitsAWrongClosure) {
   };
   const double plain = run(0.0);
   const double robust = run(3.0);
-  EXPECT_GT(plain, 1.0);          // least squares folds the square
+  EXPECT_GT(plain, 1.0);           // least squares folds the square
   EXPECT_LT(robust, 0.5 * plain);  // the kernel bounds the wrong edge's pull
 }
 
@@ -612,8 +620,8 @@ RingRun drive_ring(Slam2D& slam, unsigned seed) {
   RingRun run;
   // Waypoints along the corridor centre line (1 m from the outer wall), counter-clockwise,
   // past the start again to close the loop.
-  const std::vector<Eigen::Vector2d> wp = {{3, 1},  {17, 1},  {19, 2}, {19, 12}, {17, 13},
-                                           {3, 13}, {1, 12},  {1, 2},  {3, 1},   {8, 1}};
+  const std::vector<Eigen::Vector2d> wp = {{3, 1},  {17, 1}, {19, 2}, {19, 12}, {17, 13},
+                                           {3, 13}, {1, 12}, {1, 2},  {3, 1},   {8, 1}};
   std::vector<Pose2D> path;
   for (std::size_t k = 0; k + 1 < wp.size(); ++k) {
     const Eigen::Vector2d d = wp[k + 1] - wp[k];
@@ -743,14 +751,16 @@ GroupCase drifted_ring(const Slam2DOptions& base) {
   GroupCase c;
   c.slam = std::make_unique<Slam2D>(o);
   c.run = drive_ring(*c.slam, 5);
-  for (int i = 0; i < c.slam->node_count(); ++i) c.scan_of_node.push_back(c.slam->node(i).scan_index);
+  for (int i = 0; i < c.slam->node_count(); ++i)
+    c.scan_of_node.push_back(c.slam->node(i).scan_index);
   return c;
 }
 
 // The true pose of node `to` in the frame of node `from`, shifted sideways by `offset_m`.
 Pose2D true_relation(const GroupCase& c, int from, int to, double offset_m) {
-  Pose2D r = core::between(c.run.truth[static_cast<std::size_t>(c.scan_of_node[static_cast<std::size_t>(from)])],
-                           c.run.truth[static_cast<std::size_t>(c.scan_of_node[static_cast<std::size_t>(to)])]);
+  Pose2D r = core::between(
+      c.run.truth[static_cast<std::size_t>(c.scan_of_node[static_cast<std::size_t>(from)])],
+      c.run.truth[static_cast<std::size_t>(c.scan_of_node[static_cast<std::size_t>(to)])]);
   r.y_m += offset_m;
   return r;
 }
@@ -890,7 +900,8 @@ TEST(Slam2D, PoseAtTimeInterpolatesBetweenScansAndStopsAtTheEnds) {
   EXPECT_EQ(*slam.laser_pose_at(3000), slam.scan_pose(1));
   const auto mid = slam.base_pose_at(2000);
   ASSERT_TRUE(mid);
-  const Pose2D expect = core::compose(base0, {0.2, 0.0, 0.1});  // constant-curvature halfway, near enough
+  const Pose2D expect =
+      core::compose(base0, {0.2, 0.0, 0.1});  // constant-curvature halfway, near enough
   EXPECT_LT(trans_err(*mid, expect), 0.02);
   EXPECT_NEAR(core::angle_diff(mid->yaw_rad, expect.yaw_rad), 0.0, 0.01);
 }

@@ -3,11 +3,12 @@
 // known poses, with seeded range noise, so matchers and the SLAM loop can be checked against
 // the truth.
 
-#include <Eigen/Core>
 #include <cmath>
 #include <numbers>
 #include <random>
 #include <vector>
+
+#include <Eigen/Core>
 
 #include "core/common/laser_scan.h"
 #include "core/common/pose2d.h"
