@@ -40,11 +40,22 @@ CorrelationGrid::CorrelationGrid(const CorrelationGridOptions& options) : option
   }
 }
 
+namespace {
+// Saturating floor to int: an unbounded region (±max double) or a non-finite coordinate must
+// not overflow the conversion (undefined behaviour); far outside is far outside.
+int saturated_cell(double c) noexcept {
+  constexpr double kLimit = 1e8;  // cells; differences stay far inside int
+  if (!(c > -kLimit)) return -static_cast<int>(kLimit);  // also NaN
+  if (c > kLimit) return static_cast<int>(kLimit);
+  return static_cast<int>(std::floor(c));
+}
+}  // namespace
+
 int CorrelationGrid::cell_x(double x_m) const noexcept {
-  return static_cast<int>(std::floor((x_m - origin_.x()) * inv_resolution_));
+  return saturated_cell((x_m - origin_.x()) * inv_resolution_);
 }
 int CorrelationGrid::cell_y(double y_m) const noexcept {
-  return static_cast<int>(std::floor((y_m - origin_.y()) * inv_resolution_));
+  return saturated_cell((y_m - origin_.y()) * inv_resolution_);
 }
 
 void CorrelationGrid::build(const std::vector<MapPoint>& points, int levels) {

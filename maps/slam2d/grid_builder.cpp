@@ -39,7 +39,7 @@ core::Expected<OccupancyGrid> build_occupancy_grid(const std::vector<core::Pose2
     extend(p.x_m, p.y_m);
     for (int i = 0; i < scans[k].count; ++i) {
       if (!usable(scans[k], i, options.max_range_m)) continue;
-      const double r = scans[k].ranges_m[static_cast<std::size_t>(i)];
+      const auto r = static_cast<double>(scans[k].ranges_m[static_cast<std::size_t>(i)]);
       const double a = p.yaw_rad + static_cast<double>(scans[k].angle(i));
       extend(p.x_m + r * std::cos(a), p.y_m + r * std::sin(a));
     }
@@ -70,7 +70,7 @@ core::Expected<OccupancyGrid> build_occupancy_grid(const std::vector<core::Pose2
     const CellIndex from = g.world_to_cell(p.x_m, p.y_m);
     for (int i = 0; i < scans[k].count; ++i) {
       if (!usable(scans[k], i, options.max_range_m)) continue;
-      const double r = scans[k].ranges_m[static_cast<std::size_t>(i)];
+      const auto r = static_cast<double>(scans[k].ranges_m[static_cast<std::size_t>(i)]);
       const double a = p.yaw_rad + static_cast<double>(scans[k].angle(i));
       const CellIndex to = g.world_to_cell(p.x_m + r * std::cos(a), p.y_m + r * std::sin(a));
       // Bresenham from the sensor to the cell before the return.

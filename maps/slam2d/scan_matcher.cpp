@@ -228,7 +228,7 @@ MatchResult ScanMatcher::match(const ScanPoints& scan, const core::Pose2D& prior
     result.score = score(scan, prior, map);
     return result;
   }
-  result.lattice_score = best;
+  result.lattice_score = static_cast<double>(best);
   const int half = (angles_ - 1) / 2;
   result.pose = {prior.x_m + winner.dx * resolution_, prior.y_m + winner.dy * resolution_,
                  core::normalize_angle(prior.yaw_rad + (winner.angle - half) * angular_step_)};
@@ -240,7 +240,7 @@ MatchResult ScanMatcher::match(const ScanPoints& scan, const core::Pose2D& prior
     const float rival_bar = rival;
     Candidate other;
     search(map, top, roots, rival, other, true, true);
-    if (rival > rival_bar) result.runner_up_score = rival;
+    if (rival > rival_bar) result.runner_up_score = static_cast<double>(rival);
     result.lattice_evaluations = evaluations_;
   }
 
