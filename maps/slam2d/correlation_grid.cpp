@@ -44,7 +44,7 @@ namespace {
 // Saturating floor to int: an unbounded region (±max double) or a non-finite coordinate must
 // not overflow the conversion (undefined behaviour); far outside is far outside.
 int saturated_cell(double c) noexcept {
-  constexpr double kLimit = 1e8;  // cells; differences stay far inside int
+  constexpr double kLimit = 1e8;                         // cells; differences stay far inside int
   if (!(c > -kLimit)) return -static_cast<int>(kLimit);  // also NaN
   if (c > kLimit) return static_cast<int>(kLimit);
   return static_cast<int>(std::floor(c));
