@@ -1,13 +1,14 @@
 #include "maps/slam2d/slam2d.h"
 
-#include <Eigen/Cholesky>
-#include <Eigen/Eigenvalues>
-#include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
 #include <ctime>
 #include <stdexcept>
 #include <unordered_set>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <Eigen/LU>
 
 namespace incline::maps::slam2d {
 
@@ -34,23 +35,34 @@ class StageTimer {
 
 const char* to_string(ScanStatus s) noexcept {
   switch (s) {
-    case ScanStatus::kNodeAdded: return "node_added";
-    case ScanStatus::kTracked: return "tracked";
-    case ScanStatus::kOdometryOnly: return "odometry_only";
-    case ScanStatus::kBadOdometry: return "bad_odometry";
-    case ScanStatus::kBadScan: return "bad_scan";
+    case ScanStatus::kNodeAdded:
+      return "node_added";
+    case ScanStatus::kTracked:
+      return "tracked";
+    case ScanStatus::kOdometryOnly:
+      return "odometry_only";
+    case ScanStatus::kBadOdometry:
+      return "bad_odometry";
+    case ScanStatus::kBadScan:
+      return "bad_scan";
   }
   return "unknown";
 }
 
 const char* to_string(LoopDecision d) noexcept {
   switch (d) {
-    case LoopDecision::kAccepted: return "accepted";
-    case LoopDecision::kRejectedMatch: return "rejected_match";
-    case LoopDecision::kRejectedCovariance: return "rejected_covariance";
-    case LoopDecision::kRejectedInconsistent: return "rejected_inconsistent";
-    case LoopDecision::kRejectedResidual: return "rejected_residual";
-    case LoopDecision::kInvalid: return "invalid";
+    case LoopDecision::kAccepted:
+      return "accepted";
+    case LoopDecision::kRejectedMatch:
+      return "rejected_match";
+    case LoopDecision::kRejectedCovariance:
+      return "rejected_covariance";
+    case LoopDecision::kRejectedInconsistent:
+      return "rejected_inconsistent";
+    case LoopDecision::kRejectedResidual:
+      return "rejected_residual";
+    case LoopDecision::kInvalid:
+      return "invalid";
   }
   return "unknown";
 }
@@ -86,8 +98,7 @@ std::vector<Eigen::Vector3f> voxel_downsample(const std::vector<Eigen::Vector3f>
     // 21 bits per axis: ±52 km at 5 cm voxels, far beyond a building.
     auto key = [&](float v) {
       return static_cast<std::uint64_t>(
-                 static_cast<std::int64_t>(std::floor(static_cast<double>(v) * inv)) +
-                                        (1 << 20)) &
+                 static_cast<std::int64_t>(std::floor(static_cast<double>(v) * inv)) + (1 << 20)) &
              0x1FFFFFu;
     };
     const std::uint64_t k = (key(p.x()) << 42) | (key(p.y()) << 21) | key(p.z());
@@ -123,6 +134,30 @@ core::Pose2D Slam2D::scan_pose(int scan_index) const {
 
 std::int64_t Slam2D::scan_stamp_ns(int scan_index) const {
   return scans_.at(static_cast<std::size_t>(scan_index)).stamp_ns;
+}
+
+std::optional<core::Pose2D> Slam2D::laser_pose_at(std::int64_t stamp_ns) const {
+  if (scans_.empty() || stamp_ns < scans_.front().stamp_ns || stamp_ns > scans_.back().stamp_ns) {
+    return std::nullopt;
+  }
+  const auto it = std::lower_bound(scans_.begin(), scans_.end(), stamp_ns,
+                                   [](const ScanRef& s, std::int64_t t) { return s.stamp_ns < t; });
+  const int hi = static_cast<int>(it - scans_.begin());
+  if (it->stamp_ns == stamp_ns || hi == 0) return scan_pose(hi);
+  const core::Pose2D a = scan_pose(hi - 1);
+  const core::Pose2D b = scan_pose(hi);
+  const double f =
+      static_cast<double>(stamp_ns - scans_[static_cast<std::size_t>(hi - 1)].stamp_ns) /
+      static_cast<double>(it->stamp_ns - scans_[static_cast<std::size_t>(hi - 1)].stamp_ns);
+  // Along the relative motion, so the heading interpolates the short way round.
+  const core::Pose2D d = core::between(a, b);
+  return core::compose(a, {f * d.x_m, f * d.y_m, f * d.yaw_rad});
+}
+
+std::optional<core::Pose2D> Slam2D::base_pose_at(std::int64_t stamp_ns) const {
+  const auto laser = laser_pose_at(stamp_ns);
+  if (!laser) return std::nullopt;
+  return core::compose(*laser, core::inverse(options_.laser_in_base));
 }
 
 const ScanPoints& Slam2D::node_points(int id) const {
@@ -320,8 +355,8 @@ void Slam2D::find_loop_closures(int node, ScanUpdate& update) {
       break;  // travel grows with the index: the rest are too recent
     }
     const core::Pose2D& p = graph_.pose(i);
-    const double d2 = (p.x_m - here.x_m) * (p.x_m - here.x_m) +
-                      (p.y_m - here.y_m) * (p.y_m - here.y_m);
+    const double d2 =
+        (p.x_m - here.x_m) * (p.x_m - here.x_m) + (p.y_m - here.y_m) * (p.y_m - here.y_m);
     if (d2 > r2) continue;
     if (i != prev + 1 || runs.empty()) {
       runs.push_back({i, d2});
@@ -353,8 +388,8 @@ void Slam2D::find_loop_closures(int node, ScanUpdate& update) {
       const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(s.topLeftCorner<2, 2>());
       const double lin = std::sqrt(std::max(0.0, eig.eigenvalues().maxCoeff()));
       const double ang = std::sqrt(std::max(0.0, s(2, 2)));
-      window.linear_m = std::min(window.linear_m, options_.loop_min_linear_window_m +
-                                                      options_.loop_window_sigmas * lin);
+      window.linear_m = std::min(
+          window.linear_m, options_.loop_min_linear_window_m + options_.loop_window_sigmas * lin);
       window.angular_rad = std::min(window.angular_rad, options_.loop_min_angular_window_rad +
                                                             options_.loop_window_sigmas * ang);
     }
@@ -362,9 +397,8 @@ void Slam2D::find_loop_closures(int node, ScanUpdate& update) {
     int first = std::max(0, anchor - options_.loop_chain_half_nodes);
     int last = anchor + options_.loop_chain_half_nodes;
     // Keep the loop map out of the recent past.
-    while (last > anchor &&
-           cur.travel_m - nodes_[static_cast<std::size_t>(last)].travel_m <
-               options_.loop_min_travel_m) {
+    while (last > anchor && cur.travel_m - nodes_[static_cast<std::size_t>(last)].travel_m <
+                                options_.loop_min_travel_m) {
       --last;
     }
     {
@@ -383,9 +417,9 @@ void Slam2D::find_loop_closures(int node, ScanUpdate& update) {
     }
     LoopDecision decision = LoopDecision::kRejectedMatch;
     if (m.status == MatchStatus::kOk) {
-      const double lin = std::sqrt(
-          std::max(m.covariance(0, 0), m.covariance(1, 1)) +
-          std::abs(m.covariance(0, 1)));  // bounds the larger axis of the 2x2 ellipse
+      const double lin =
+          std::sqrt(std::max(m.covariance(0, 0), m.covariance(1, 1)) +
+                    std::abs(m.covariance(0, 1)));  // bounds the larger axis of the 2x2 ellipse
       const double ang = std::sqrt(m.covariance(2, 2));
       if (lin > options_.loop_max_linear_std_m || ang > options_.loop_max_angular_std_rad) {
         decision = LoopDecision::kRejectedCovariance;
@@ -398,13 +432,30 @@ void Slam2D::find_loop_closures(int node, ScanUpdate& update) {
         e.kind = EdgeKind::kLoopClosure;
         const int idx = try_add_closure(e, have_marginals ? &marginals_ : nullptr, decision);
         if (idx >= 0) added.push_back(idx);
+        if (decision == LoopDecision::kRejectedInconsistent) {
+          const std::vector<PoseGraphEdge> group = pend_inconsistent(e, node);
+          for (const auto& g : group) added.push_back(graph_.add_edge(g));
+          if (!group.empty()) {
+            decision = LoopDecision::kAccepted;
+            stats_.loops_accepted_in_groups += static_cast<int>(group.size());
+            // The group's earlier members were counted as refused when they came.
+            stats_.loops_rejected_inconsistent -= static_cast<int>(group.size()) - 1;
+          }
+        }
       }
     }
     switch (decision) {
-      case LoopDecision::kRejectedMatch: ++stats_.loops_rejected_match; break;
-      case LoopDecision::kRejectedCovariance: ++stats_.loops_rejected_covariance; break;
-      case LoopDecision::kRejectedInconsistent: ++stats_.loops_rejected_inconsistent; break;
-      default: break;
+      case LoopDecision::kRejectedMatch:
+        ++stats_.loops_rejected_match;
+        break;
+      case LoopDecision::kRejectedCovariance:
+        ++stats_.loops_rejected_covariance;
+        break;
+      case LoopDecision::kRejectedInconsistent:
+        ++stats_.loops_rejected_inconsistent;
+        break;
+      default:
+        break;
     }
     if (decision != LoopDecision::kAccepted) ++update.loops_rejected;
   }
@@ -413,6 +464,47 @@ void Slam2D::find_loop_closures(int node, ScanUpdate& update) {
   update.loops_accepted = kept;
   update.loops_rejected += static_cast<int>(added.size()) - kept;
   update.optimized = true;
+}
+
+bool Slam2D::pairwise_consistent(const PoseGraphEdge& a, const PoseGraphEdge& b) const {
+  // a.from → a.to (a's measurement) → b.to (the graph, recent side) → b.from (b's measurement
+  // backwards) → a.from (the graph, old side): the identity when both closures are right.
+  const core::Pose2D cycle = core::compose(
+      core::compose(
+          core::compose(a.measurement, core::between(graph_.pose(a.to), graph_.pose(b.to))),
+          core::inverse(b.measurement)),
+      core::between(graph_.pose(b.from), graph_.pose(a.from)));
+  return std::hypot(cycle.x_m, cycle.y_m) <= options_.loop_group_max_linear_m &&
+         std::abs(cycle.yaw_rad) <= options_.loop_group_max_angular_rad;
+}
+
+std::vector<PoseGraphEdge> Slam2D::pend_inconsistent(const PoseGraphEdge& edge, int node) {
+  std::vector<PoseGraphEdge> group;
+  if (options_.loop_group_min_size <= 0) return group;
+  std::erase_if(pending_, [&](const PendingClosure& p) {
+    return node - p.node > options_.loop_group_window_nodes;
+  });
+  // Greedy clique around the newcomer, newest members first.
+  std::vector<std::size_t> members;
+  for (std::size_t k = pending_.size(); k-- > 0;) {
+    const PoseGraphEdge& cand = pending_[k].edge;
+    if (!pairwise_consistent(edge, cand)) continue;
+    bool with_all = true;
+    for (std::size_t m : members)
+      with_all = with_all && pairwise_consistent(pending_[m].edge, cand);
+    if (with_all) members.push_back(k);
+  }
+  if (static_cast<int>(members.size()) + 1 < options_.loop_group_min_size) {
+    pending_.push_back({edge, node});
+    return group;
+  }
+  group.push_back(edge);
+  std::sort(members.begin(), members.end());
+  for (std::size_t k = members.size(); k-- > 0;) {
+    group.push_back(pending_[members[k]].edge);
+    pending_.erase(pending_.begin() + static_cast<std::ptrdiff_t>(members[k]));
+  }
+  return group;
 }
 
 int Slam2D::try_add_closure(const PoseGraphEdge& edge, const PoseGraphMarginals* marginals,
@@ -486,12 +578,24 @@ LoopDecision Slam2D::add_loop_closure(int from, int to, const core::Pose2D& meas
   LoopDecision decision = LoopDecision::kInvalid;
   ++stats_.loop_attempts;
   const int idx = try_add_closure(e, nullptr, decision);
-  if (idx < 0) {
-    ++stats_.loops_rejected_inconsistent;
-    return decision;
+  std::vector<int> added;
+  if (idx >= 0) {
+    added.push_back(idx);
+  } else {
+    // Refused alone; it may complete a group of closures that agree with each other.
+    const std::vector<PoseGraphEdge> group = pend_inconsistent(e, std::max(from, to));
+    if (group.empty()) {
+      ++stats_.loops_rejected_inconsistent;
+      return decision;
+    }
+    for (const auto& g : group) added.push_back(graph_.add_edge(g));
+    stats_.loops_accepted_in_groups += static_cast<int>(group.size());
+    stats_.loops_rejected_inconsistent -= static_cast<int>(group.size()) - 1;
   }
-  return optimize_with_check({idx}) == 1 ? LoopDecision::kAccepted
-                                         : LoopDecision::kRejectedResidual;
+  optimize_with_check(added);
+  // added[0] is this call's closure in both cases.
+  return graph_.edge(added.front()).active ? LoopDecision::kAccepted
+                                           : LoopDecision::kRejectedResidual;
 }
 
 }  // namespace incline::maps::slam2d

@@ -18,10 +18,12 @@
 // Threading: not thread-safe; one thread (the map/plan thread) owns an instance. Not
 // real-time safe (allocates as the graph grows).
 
-#include <Eigen/Core>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <vector>
+
+#include <Eigen/Core>
 
 #include "core/common/laser_scan.h"
 #include "core/common/pose2d.h"
@@ -53,11 +55,11 @@ struct Slam2DOptions {
   SpaOptions spa;
 
   // --- nodes ---
-  double node_min_travel_m = 0.2;      ///< a scan becomes a node when it moved this far
+  double node_min_travel_m = 0.2;         ///< a scan becomes a node when it moved this far
   double node_min_rotation_rad = 0.1745;  ///< ... or turned this much (10°) since the last node
 
   // --- local map ---
-  int local_map_nodes = 10;            ///< newest nodes whose scans form the local map
+  int local_map_nodes = 10;              ///< newest nodes whose scans form the local map
   double local_map_max_travel_m = 10.0;  ///< ... within this path length of the newest
   /// The local map covers where the scan can reach plus this slack, so the next scans that
   /// are not nodes reuse it.
@@ -75,12 +77,21 @@ struct Slam2DOptions {
   double loop_window_sigmas = 6.0;
   double loop_min_linear_window_m = 0.3;
   double loop_min_angular_window_rad = 0.1;
-  double loop_max_linear_std_m = 0.05; ///< covariance gate (largest axis)
+  double loop_max_linear_std_m = 0.05;  ///< covariance gate (largest axis)
   double loop_max_angular_std_rad = 0.02;
   /// Consistency with the graph (normalised innovation χ², 3 dof). 0 disables.
   double loop_max_innovation_chi2 = 50.0;
   /// After optimisation a closure whose residual χ² exceeds this is switched off. 0 disables.
   double loop_max_residual_chi2 = 25.0;
+  /// Closures refused as inconsistent are kept for loop_group_window_nodes nodes; when
+  /// loop_group_min_size of them agree with each other (each pair closes its cycle through
+  /// the graph within the tolerances below), the graph was wrong, not they: they go in
+  /// together. One bad sequential match (a round room, a corridor) can otherwise lock the
+  /// map out of every later, correct closure. 0 disables.
+  int loop_group_min_size = 3;
+  int loop_group_window_nodes = 20;
+  double loop_group_max_linear_m = 0.10;
+  double loop_group_max_angular_rad = 0.035;
 
   Slam2DOptions();
 };
@@ -98,11 +109,11 @@ std::vector<Eigen::Vector3f> voxel_downsample(const std::vector<Eigen::Vector3f>
                                               double voxel_m);
 
 enum class ScanStatus {
-  kNodeAdded,      ///< matched (or first scan) and made a node
-  kTracked,        ///< matched, not far enough from the last node to be one
-  kOdometryOnly,   ///< the match failed: pose from odometry (a node if it moved enough)
-  kBadOdometry,    ///< non-finite odometry: the scan was ignored
-  kBadScan,        ///< beam count or angles invalid: the scan was ignored
+  kNodeAdded,     ///< matched (or first scan) and made a node
+  kTracked,       ///< matched, not far enough from the last node to be one
+  kOdometryOnly,  ///< the match failed: pose from odometry (a node if it moved enough)
+  kBadOdometry,   ///< non-finite odometry: the scan was ignored
+  kBadScan,       ///< beam count or angles invalid: the scan was ignored
 };
 
 [[nodiscard]] const char* to_string(ScanStatus s) noexcept;
@@ -110,24 +121,24 @@ enum class ScanStatus {
 struct ScanUpdate {
   ScanStatus status = ScanStatus::kBadScan;
   MatchStatus match_status = MatchStatus::kEmptyMap;
-  core::Pose2D pose;         ///< the laser pose in the map frame after this scan
-  int scan_index = -1;       ///< position of the scan in the trajectory (-1 when ignored)
-  int node = -1;             ///< node made from this scan, or -1
+  core::Pose2D pose;    ///< the laser pose in the map frame after this scan
+  int scan_index = -1;  ///< position of the scan in the trajectory (-1 when ignored)
+  int node = -1;        ///< node made from this scan, or -1
   double match_score = 0.0;
   int loop_attempts = 0;
   int loops_accepted = 0;
   int loops_rejected = 0;
-  bool optimized = false;    ///< SPA ran (poses of older nodes may have moved)
+  bool optimized = false;  ///< SPA ran (poses of older nodes may have moved)
 };
 
 /// What happened to one loop-closure candidate.
 enum class LoopDecision {
   kAccepted,
-  kRejectedMatch,        ///< no acceptable match (score, ambiguity)
-  kRejectedCovariance,   ///< the match is not precise enough
-  kRejectedInconsistent, ///< innovation χ² too large: contradicts the graph
-  kRejectedResidual,     ///< after optimisation its residual stayed too large
-  kInvalid,              ///< bad node indices or non-finite values
+  kRejectedMatch,         ///< no acceptable match (score, ambiguity)
+  kRejectedCovariance,    ///< the match is not precise enough
+  kRejectedInconsistent,  ///< innovation χ² too large: contradicts the graph
+  kRejectedResidual,      ///< after optimisation its residual stayed too large
+  kInvalid,               ///< bad node indices or non-finite values
 };
 
 [[nodiscard]] const char* to_string(LoopDecision d) noexcept;
@@ -150,6 +161,7 @@ struct SlamStatistics {
   int loops_rejected_covariance = 0;
   int loops_rejected_inconsistent = 0;
   int loops_rejected_residual = 0;
+  int loops_accepted_in_groups = 0;  ///< of loops_accepted: refused alone, accepted together
   int optimizations = 0;
   // CPU time of the calling thread per stage (s): where the work goes.
   double local_map_s = 0.0;
@@ -185,6 +197,13 @@ class Slam2D {
   /// the node before them).
   [[nodiscard]] core::Pose2D scan_pose(int scan_index) const;
   [[nodiscard]] std::int64_t scan_stamp_ns(int scan_index) const;
+  /// The optimised laser pose at any time between the first and the last scan, interpolated
+  /// between the two scans around it (what a keyframe of another sensor, e.g. an RGB-D cloud
+  /// for the octree, needs after a loop closure); nullopt outside that span or when no scan
+  /// has been given. Assumes the scans came in time order, as add_scan's odometry prior does.
+  [[nodiscard]] std::optional<core::Pose2D> laser_pose_at(std::int64_t stamp_ns) const;
+  /// The same for the base (laser_pose_at composed with the inverse of laser_in_base).
+  [[nodiscard]] std::optional<core::Pose2D> base_pose_at(std::int64_t stamp_ns) const;
   /// Incremented whenever an optimisation moved the nodes: consumers holding poses (the
   /// octree) rebuild when it changes.
   [[nodiscard]] std::uint64_t graph_version() const noexcept { return graph_version_; }
@@ -225,6 +244,10 @@ class Slam2D {
   /// Optimises with the new closure edges, switching off those whose residual stays large.
   int optimize_with_check(const std::vector<int>& new_edges);
   void refresh_last_pose();
+  /// Keeps a closure refused as inconsistent; returns the pending closures (itself
+  /// included) that now form a mutually consistent group big enough to accept, else empty.
+  std::vector<PoseGraphEdge> pend_inconsistent(const PoseGraphEdge& edge, int node);
+  [[nodiscard]] bool pairwise_consistent(const PoseGraphEdge& a, const PoseGraphEdge& b) const;
 
   Slam2DOptions options_;
   ScanMatcher local_matcher_;
@@ -240,8 +263,13 @@ class Slam2D {
   std::vector<ScanRef> scans_;
   ScanPoints points_;  // current scan
   std::vector<MapPoint> map_points_;
-  core::Pose2D last_pose_;       // map pose of the previous scan
-  core::Pose2D last_odom_;       // laser odometry of the previous scan
+  struct PendingClosure {
+    PoseGraphEdge edge;
+    int node = 0;  // node whose search found it
+  };
+  std::vector<PendingClosure> pending_;
+  core::Pose2D last_pose_;  // map pose of the previous scan
+  core::Pose2D last_odom_;  // laser odometry of the previous scan
   std::uint64_t graph_version_ = 0;
   SlamStatistics stats_;
 };

@@ -1,19 +1,22 @@
 // Unit tests of maps/slam2d on synthetic worlds (tests/maps/slam2d_test_world.h): scan points,
 // the correlation grid, the scan matcher, the pose graph and SPA, and the Slam2D loop.
 
-#include <gtest/gtest.h>
+#include "maps/slam2d/slam2d.h"
 
-#include <Eigen/Dense>
 #include <cmath>
+#include <memory>
 #include <numbers>
 #include <random>
+
+#include <Eigen/Dense>
+#include <gtest/gtest.h>
 
 #include "maps/slam2d/correlation_grid.h"
 #include "maps/slam2d/grid_builder.h"
 #include "maps/slam2d/pose_graph.h"
 #include "maps/slam2d/scan_matcher.h"
 #include "maps/slam2d/scan_points.h"
-#include "maps/slam2d/slam2d.h"
+
 #include "tests/maps/slam2d_test_world.h"
 
 namespace incline::maps::slam2d {
@@ -25,8 +28,12 @@ using testing::TestWorld;
 
 constexpr double kDeg = std::numbers::pi / 180.0;
 
-double trans_err(const Pose2D& a, const Pose2D& b) { return std::hypot(a.x_m - b.x_m, a.y_m - b.y_m); }
-double rot_err(const Pose2D& a, const Pose2D& b) { return std::abs(core::angle_diff(a.yaw_rad, b.yaw_rad)); }
+double trans_err(const Pose2D& a, const Pose2D& b) {
+  return std::hypot(a.x_m - b.x_m, a.y_m - b.y_m);
+}
+double rot_err(const Pose2D& a, const Pose2D& b) {
+  return std::abs(core::angle_diff(a.yaw_rad, b.yaw_rad));
+}
 
 ScanPoints points_of(const core::LaserScan& s, const ScanPointsOptions& o = {}) {
   ScanPoints p;
@@ -74,9 +81,9 @@ TEST(ScanPoints, DropsInvalidAndOutOfRangeReadings) {
   s.count = 6;
   s.ranges_m[0] = 1.0f;
   s.ranges_m[1] = core::LaserScan::kInvalid;
-  s.ranges_m[2] = 0.05f;   // below the sensor minimum
-  s.ranges_m[3] = 12.0f;   // beyond the sensor maximum
-  s.ranges_m[4] = 8.0f;    // beyond the options' maximum below
+  s.ranges_m[2] = 0.05f;  // below the sensor minimum
+  s.ranges_m[3] = 12.0f;  // beyond the sensor maximum
+  s.ranges_m[4] = 8.0f;   // beyond the options' maximum below
   s.ranges_m[5] = 2.0f;
   ScanPointsOptions o;
   o.max_range_m = 7.5;
@@ -112,9 +119,9 @@ TEST(ScanPoints, DenseScansAreThinnedSparseOnesAreNot) {
   ASSERT_GT(p.size(), 50);
   ASSERT_LT(p.size(), 100);  // the wall is 4 m long: about 80 points at 5 cm
   for (int i = 1; i < p.size(); ++i) {
-    EXPECT_GE((p.points[static_cast<std::size_t>(i)] - p.points[static_cast<std::size_t>(i - 1)])
-                  .norm(),
-              0.05 - 1e-9);
+    EXPECT_GE(
+        (p.points[static_cast<std::size_t>(i)] - p.points[static_cast<std::size_t>(i - 1)]).norm(),
+        0.05 - 1e-9);
     EXPECT_TRUE(p.has_normal[static_cast<std::size_t>(i)]);  // fitted before thinning
   }
   // Below the point count the scan is kept whole.
@@ -177,7 +184,8 @@ TEST(CorrelationGrid, LevelsAreExactMaxPoolsAndNearestIsNearest) {
       for (int x = -20; x < g.width(); x += 3) {
         int best = 0;
         for (int dy = 0; dy < (1 << h); ++dy) {
-          for (int dx = 0; dx < (1 << h); ++dx) best = std::max<int>(best, g.value(0, x + dx, y + dy));
+          for (int dx = 0; dx < (1 << h); ++dx)
+            best = std::max<int>(best, g.value(0, x + dx, y + dy));
         }
         ASSERT_EQ(g.value(h, x, y), best) << "level " << h << " at " << x << "," << y;
       }
@@ -358,8 +366,8 @@ TEST(ScanMatcher, RepeatedStructureIsAmbiguousUniqueIsNot) {
   lm.max_range_m = 4.0;
   ScanMatcher m(o);
   // The map covers more than the scan does, so a scan shifted by one period still lies on it.
-  const CorrelationGrid g =
-      map_of(w, {{-4.0, 0.0, 0.0}, {0.0, 0.0, 0.0}, {4.0, 0.0, 0.0}}, m.levels_needed(0.05), {}, lm);
+  const CorrelationGrid g = map_of(w, {{-4.0, 0.0, 0.0}, {0.0, 0.0, 0.0}, {4.0, 0.0, 0.0}},
+                                   m.levels_needed(0.05), {}, lm);
   const Pose2D truth{0.2, 0.0, 0.0};
   const ScanPoints scan = points_of(w.scan(truth, lm, 2));
   const MatchResult r = m.match(scan, truth, g);
@@ -457,7 +465,8 @@ SquareLoop square_loop(bool close) {
 
 double max_error(const PoseGraph& g, const std::vector<Pose2D>& truth) {
   double m = 0.0;
-  for (int i = 0; i < g.node_count(); ++i) m = std::max(m, trans_err(g.pose(i), truth[static_cast<std::size_t>(i)]));
+  for (int i = 0; i < g.node_count(); ++i)
+    m = std::max(m, trans_err(g.pose(i), truth[static_cast<std::size_t>(i)]));
   return m;
 }
 
@@ -493,7 +502,7 @@ TEST(Spa, HuberKernelLimitsAWrongClosure) {
   };
   const double plain = run(0.0);
   const double robust = run(3.0);
-  EXPECT_GT(plain, 1.0);          // least squares folds the square
+  EXPECT_GT(plain, 1.0);           // least squares folds the square
   EXPECT_LT(robust, 0.5 * plain);  // the kernel bounds the wrong edge's pull
 }
 
@@ -611,8 +620,8 @@ RingRun drive_ring(Slam2D& slam, unsigned seed) {
   RingRun run;
   // Waypoints along the corridor centre line (1 m from the outer wall), counter-clockwise,
   // past the start again to close the loop.
-  const std::vector<Eigen::Vector2d> wp = {{3, 1},  {17, 1},  {19, 2}, {19, 12}, {17, 13},
-                                           {3, 13}, {1, 12},  {1, 2},  {3, 1},   {8, 1}};
+  const std::vector<Eigen::Vector2d> wp = {{3, 1},  {17, 1}, {19, 2}, {19, 12}, {17, 13},
+                                           {3, 13}, {1, 12}, {1, 2},  {3, 1},   {8, 1}};
   std::vector<Pose2D> path;
   for (std::size_t k = 0; k + 1 < wp.size(); ++k) {
     const Eigen::Vector2d d = wp[k + 1] - wp[k];
@@ -726,6 +735,120 @@ TEST(Slam2D, DeliberatelyWrongClosureDoesNotWreckTheMap) {
   EXPECT_EQ(slam.add_loop_closure(5, 6, rel, -cov), LoopDecision::kInvalid);
 }
 
+// A graph that drifted and is too sure of itself refuses each correct closure alone; a group
+// of closures that agree with each other gets in together, and one that does not, does not.
+struct GroupCase {
+  std::unique_ptr<Slam2D> slam;
+  RingRun run;
+  std::vector<int> scan_of_node;
+};
+
+GroupCase drifted_ring(const Slam2DOptions& base) {
+  Slam2DOptions o = base;
+  o.loop_closure = false;  // the closures come from the test
+  // Too confident a graph: the innovation gate alone refuses the true closures below.
+  o.loop_max_innovation_chi2 = 1.0;
+  GroupCase c;
+  c.slam = std::make_unique<Slam2D>(o);
+  c.run = drive_ring(*c.slam, 5);
+  for (int i = 0; i < c.slam->node_count(); ++i)
+    c.scan_of_node.push_back(c.slam->node(i).scan_index);
+  return c;
+}
+
+// The true pose of node `to` in the frame of node `from`, shifted sideways by `offset_m`.
+Pose2D true_relation(const GroupCase& c, int from, int to, double offset_m) {
+  Pose2D r = core::between(
+      c.run.truth[static_cast<std::size_t>(c.scan_of_node[static_cast<std::size_t>(from)])],
+      c.run.truth[static_cast<std::size_t>(c.scan_of_node[static_cast<std::size_t>(to)])]);
+  r.y_m += offset_m;
+  return r;
+}
+
+Eigen::Matrix3d closure_cov() {
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  cov(0, 0) = cov(1, 1) = 0.02 * 0.02;
+  cov(2, 2) = 0.01 * 0.01;
+  return cov;
+}
+
+// The node of the run's second half whose true position is nearest node `from`'s: the end of
+// the run passes the start again.
+int nearest_late_node(const GroupCase& c, int from) {
+  const int n = c.slam->node_count();
+  int best = n / 2;
+  double best_d = 1e9;
+  for (int j = n / 2; j < n; ++j) {
+    const Pose2D r = true_relation(c, from, j, 0.0);
+    if (std::hypot(r.x_m, r.y_m) < best_d) {
+      best_d = std::hypot(r.x_m, r.y_m);
+      best = j;
+    }
+  }
+  return best;
+}
+
+// Three closures from nodes 2, 3, 4 to their true places at the end of the run; the last one
+// moved `last_shift_m` further from what the drifted graph believes (so it stays refused alone).
+std::vector<LoopDecision> add_three_closures(GroupCase& c, double last_shift_m) {
+  std::vector<LoopDecision> d;
+  for (int from = 2; from <= 4; ++from) {
+    const int to = nearest_late_node(c, from);
+    Pose2D rel = true_relation(c, from, to, 0.0);
+    if (from == 4) {
+      const Pose2D graph = core::between(c.slam->node(from).pose, c.slam->node(to).pose);
+      const Eigen::Vector2d away(rel.x_m - graph.x_m, rel.y_m - graph.y_m);
+      rel.x_m += last_shift_m * away.normalized().x();
+      rel.y_m += last_shift_m * away.normalized().y();
+    }
+    d.push_back(c.slam->add_loop_closure(from, to, rel, closure_cov()));
+  }
+  return d;
+}
+
+TEST(Slam2D, ConsistentClosuresRefusedAloneAreAcceptedTogether) {
+  for (const int min_size : {0, 3}) {
+    Slam2DOptions o = quiet_options();
+    o.loop_group_min_size = min_size;
+    GroupCase c = drifted_ring(o);
+    ASSERT_GT(c.slam->node_count(), 60);
+    int at = 0;
+    const double drift = worst_error(*c.slam, c.run, at);
+    const std::vector<LoopDecision> d = add_three_closures(c, 0.0);
+    EXPECT_EQ(d[0], LoopDecision::kRejectedInconsistent) << min_size;
+    EXPECT_EQ(d[1], LoopDecision::kRejectedInconsistent) << min_size;
+    EXPECT_EQ(d[2], min_size == 3 ? LoopDecision::kAccepted : LoopDecision::kRejectedInconsistent)
+        << min_size;
+    const auto& st = c.slam->statistics();
+    EXPECT_EQ(st.loops_accepted_in_groups, min_size == 3 ? 3 : 0);
+    EXPECT_EQ(st.loops_accepted, min_size == 3 ? 3 : 0);
+    EXPECT_EQ(st.loops_rejected_inconsistent, min_size == 3 ? 0 : 3);
+    const double after = worst_error(*c.slam, c.run, at);
+    // Times between scans follow the optimised poses too (the octree's keyframes need them).
+    const int last = c.slam->scan_count() - 1;
+    ASSERT_TRUE(c.slam->laser_pose_at(c.slam->scan_stamp_ns(last)));
+    EXPECT_EQ(*c.slam->laser_pose_at(c.slam->scan_stamp_ns(last)), c.slam->scan_pose(last));
+    if (min_size == 3) {
+      EXPECT_LT(after, 0.5 * drift) << "drift " << drift;
+    } else {
+      EXPECT_DOUBLE_EQ(after, drift);
+    }
+  }
+}
+
+TEST(Slam2D, ClosureGroupToleranceBothSides) {
+  // The third closure is 8 cm or 12 cm off the other two (the cycle through the graph closes
+  // within about a centimetre for true closures), against a tolerance of 10 cm.
+  for (const double shift : {0.08, 0.12}) {
+    GroupCase c = drifted_ring(quiet_options());
+    ASSERT_DOUBLE_EQ(c.slam->options().loop_group_max_linear_m, 0.10);
+    const std::vector<LoopDecision> d = add_three_closures(c, shift);
+    EXPECT_EQ(d[2], shift < 0.1 ? LoopDecision::kAccepted : LoopDecision::kRejectedInconsistent)
+        << shift;
+    EXPECT_EQ(c.slam->statistics().loops_accepted_in_groups, shift < 0.1 ? 3 : 0) << shift;
+  }
+}
+
 TEST(Slam2D, TrackedScansRideOnTheirNode) {
   const TestWorld w = testing::room_world();
   Slam2D slam(quiet_options());
@@ -756,6 +879,31 @@ TEST(Slam2D, LaserOffsetOnTheBase) {
   const ScanUpdate up = slam.add_scan(w.scan(core::compose(base1, o.laser_in_base), {}, 2), base1);
   ASSERT_EQ(up.status, ScanStatus::kNodeAdded);
   EXPECT_LT(trans_err(up.pose, core::compose(base1, o.laser_in_base)), 0.01);
+}
+
+TEST(Slam2D, PoseAtTimeInterpolatesBetweenScansAndStopsAtTheEnds) {
+  const TestWorld w = testing::room_world();
+  Slam2DOptions o = quiet_options();
+  o.laser_in_base = {0.3, 0.0, 0.0};
+  Slam2D slam(o);
+  EXPECT_FALSE(slam.laser_pose_at(0));
+  const Pose2D base0{4.0, 4.0, 3.0};
+  // 0.4 m ahead and a turn through ±π (3.0 → 3.2 rad): the heading must go the short way.
+  const Pose2D base1 = core::compose(base0, {0.4, 0.0, 0.2});
+  slam.add_scan(w.scan(core::compose(base0, o.laser_in_base), {}, 1, 1000), base0);
+  slam.add_scan(w.scan(core::compose(base1, o.laser_in_base), {}, 2, 3000), base1);
+  ASSERT_EQ(slam.scan_count(), 2);
+  EXPECT_FALSE(slam.laser_pose_at(999));
+  EXPECT_FALSE(slam.laser_pose_at(3001));
+  ASSERT_TRUE(slam.laser_pose_at(1000));
+  EXPECT_EQ(*slam.laser_pose_at(1000), slam.scan_pose(0));
+  EXPECT_EQ(*slam.laser_pose_at(3000), slam.scan_pose(1));
+  const auto mid = slam.base_pose_at(2000);
+  ASSERT_TRUE(mid);
+  const Pose2D expect =
+      core::compose(base0, {0.2, 0.0, 0.1});  // constant-curvature halfway, near enough
+  EXPECT_LT(trans_err(*mid, expect), 0.02);
+  EXPECT_NEAR(core::angle_diff(mid->yaw_rad, expect.yaw_rad), 0.0, 0.01);
 }
 
 TEST(Slam2D, BadInputIsRejectedAndNotRecorded) {
