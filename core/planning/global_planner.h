@@ -10,11 +10,18 @@
 //  - each iteration, for each tree: sample x_rand in C_free, find x_near, and connect x_near
 //    straight to x_rand; if the segment collides, x_new is the last free point before the
 //    obstacle (no step limit: the step adapts to the free space);
-//  - the trees join when a new node sees (has a free segment to) the nearest node of the other
-//    tree; the path is read back through both trees, then shortcut and smoothed.
+//  - the trees join when a new node sees (has a free segment to) the other tree: one of its
+//    join_candidates nearest nodes (16 by default; 1 is the literal "nearest node" rule, which
+//    needs far more iterations through corridors: see docs/benchmarks.md); the path is read
+//    back through both trees, then shortcut and smoothed (path_smoother.h).
 // The fixed-step RRT differs only in the extension (at most σ, dropped when it collides) and
-// in joining (the other tree's nearest node within σ). RRT-Connect extends one tree by σ
-// towards x_rand and then greedily steps the other tree towards the new node.
+// in joining (candidates within σ). RRT-Connect extends one tree by σ towards x_rand and then
+// greedily steps the other tree towards the new node.
+//
+// Anytime (refine_rounds > 0): after the first path, more searches from fresh seeds that
+// sample only the informed ellipse of the best length so far, keeping the shortest smoothed
+// path, until the rounds or the termination condition run out. It fixes the first path's
+// worst detours (the side of an obstacle no smoothing can change) at a few times the time.
 //
 // Queries are answered like OMPL's solve(termination): a status with distinct failures. Start
 // and goal are validated first; two valid points in different free components (labelled once
@@ -68,14 +75,18 @@ struct PlannerOptions {
   double nn_bucket_size_m = 0.5;      ///< bucket edge of the nearest-neighbour index
   double obstacle_backoff_m = 0.005;  ///< vss-rrt: x_new stops this far before the obstacle
   double min_extension_m = 0.05;      ///< shorter extensions are dropped (no progress)
-  /// vss-rrt: a collided extension keeps its last free point only when that covers at least
-  /// this fraction of the way to x_rand.
-  double min_partial_fraction = 0.0;
   /// vss-rrt, rrt: a new node "sees the other tree" when one of the other tree's
   /// join_candidates nearest nodes is visible from it (1 = the nearest only). A node that
   /// enters a corridor sees far along it, rarely to the nearest node: more candidates join
   /// the trees through narrow passages in far fewer iterations (bench: Fig. 7 table).
   int join_candidates = 16;
+  /// Anytime refinement: after the first path, up to this many more searches (within the
+  /// termination condition), sampling only the ellipse where a shorter path could pass; the
+  /// shortest smoothed path is kept. 0: the first path (the paper's planner).
+  int refine_rounds = 0;
+  /// Refinement samples inside the ellipse whose major axis is this times the best smoothed
+  /// length (raw RRT paths are longer than their smoothing, so 1.0 is too tight); 0: anywhere.
+  double refine_ellipse_slack = 1.2;
   SmootherOptions smoothing{};
 };
 
@@ -94,13 +105,19 @@ struct Termination {
 };
 
 struct PlanStats {
-  std::int64_t iterations = 0;  ///< loop iterations (vss-rrt, rrt: one sample per tree)
+  std::int64_t iterations = 0;  ///< loop iterations (vss-rrt, rrt: one sample per tree), all rounds
+  std::int64_t iterations_first = 0;  ///< of the first search (before any refinement)
+  int refine_rounds = 0;
+  /// Refinement samples inside the ellipse whose major axis is this times the best smoothed
+  /// length (raw RRT paths are longer than their smoothing, so 1.0 is too tight); 0: anywhere.
+  double refine_ellipse_slack = 1.2;  ///< refinement searches run
+  int refine_improvements = 0;        ///< ... that shortened the path
   std::int64_t samples = 0;
   std::int64_t segment_checks = 0;  ///< by the search and the smoother
   int start_tree_nodes = 0;
   int goal_tree_nodes = 0;
   bool direct = false;    ///< the direct start–goal segment was free
-  double solve_ms = 0.0;  ///< search, until the raw path
+  double solve_ms = 0.0;  ///< the first search, until its raw path
   double smooth_ms = 0.0;
   double overlay_ms = 0.0;  ///< replan(): applying the obstacles and relabelling
   double raw_length_m = 0.0;
@@ -157,9 +174,13 @@ class GlobalPlanner {
   GridPoint sample() noexcept;
   Extend extend(Tree& tree, const GridPoint& target, int& new_id) noexcept;
   bool try_join(const Tree& other, const GridPoint& p, int& other_id) noexcept;
+  PlanStatus search(const Termination& t) noexcept;
   PlanStatus search_bidirectional(const Termination& t) noexcept;
   PlanStatus search_connect(const Termination& t) noexcept;
-  void build_path(int start_tree_node, int goal_tree_node) noexcept;
+  void build_path(int start_tree_node, int goal_tree_node) noexcept;  // into cand_raw_
+  void reset_trees(const GridPoint& s, const GridPoint& g) noexcept;
+  double smooth_candidate() noexcept;  // cand_raw_ -> cand_path_, returns its length (cells)
+  void keep_candidate() noexcept;      // the candidate becomes the result
   bool segment_free(const GridPoint& a, const GridPoint& b) noexcept {
     ++stats_.segment_checks;
     return map_->segment_free(a, b);
@@ -175,6 +196,10 @@ class GlobalPlanner {
   PathSmoother smoother_;
   std::vector<GridPoint> raw_grid_;
   std::vector<GridPoint> path_grid_;
+  std::vector<GridPoint> cand_raw_;
+  std::vector<GridPoint> cand_path_;
+  int cand_raw_count_ = 0;
+  int cand_path_count_ = 0;
   std::vector<core::Point2D> raw_world_;
   std::vector<core::Point2D> path_world_;
   int raw_count_ = 0;
@@ -183,6 +208,9 @@ class GlobalPlanner {
   // Per query.
   const FootprintMap* map_ = nullptr;
   std::span<const std::int32_t> sample_cells_;
+  GridPoint start_grid_;
+  GridPoint goal_grid_;
+  double informed_cells_ = 0.0;  // > 0 while refining: samples inside this ellipse
   std::chrono::steady_clock::time_point started_;
   bool pool_full_ = false;
 };
