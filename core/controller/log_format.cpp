@@ -13,9 +13,10 @@ E as(double v) {
   return static_cast<E>(static_cast<int>(v));
 }
 
-std::string fmt(const char* f, double a) {
-  char buf[160];
-  std::snprintf(buf, sizeof buf, f, a);
+/// A count or an id carried in a LogEvent's double field.
+std::string num(double a) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.0f", a);
   return buf;
 }
 
@@ -52,14 +53,14 @@ std::string format_log(const LogEvent& e, std::int64_t t0_ns) {
       }
       break;
     case LogKind::kGoalFinished:
-      text = fmt("goal %.0f ", e.a) + (e.b != 0.0 ? "reached" : "failed");
+      text = "goal " + num(e.a) + " " + (e.b != 0.0 ? "reached" : "failed");
       break;
     case LogKind::kPlanRequest:
-      text = fmt("plan request %.0f", e.a) +
-             (e.b != 0.0 ? fmt(" (replan with %.0f obstacle points)", e.c) : "");
+      text = "plan request " + num(e.a) +
+             (e.b != 0.0 ? " (replan with " + num(e.c) + " obstacle points)" : "");
       break;
     case LogKind::kPlanResult:
-      text = fmt("plan result %.0f", e.a);
+      text = "plan result " + num(e.a);
       break;
     case LogKind::kLocalization: {
       static const char* names[] = {"uninitialized", "localized", "uncertain", "lost"};
@@ -76,7 +77,7 @@ std::string format_log(const LogEvent& e, std::int64_t t0_ns) {
              std::string(drivers::hokuyo::to_string(as<drivers::hokuyo::HokuyoState>(e.a)));
       break;
     case LogKind::kCommand:
-      text = fmt("command %.0f: ", e.c) + service::to_string(as<service::CommandKind>(e.a)) + " " +
+      text = "command " + num(e.c) + ": " + service::to_string(as<service::CommandKind>(e.a)) + " " +
              service::to_string(as<service::CommandResult>(e.b));
       break;
     case LogKind::kQueueFull: {

@@ -159,7 +159,7 @@ maps::OccupancyGrid truth_laser_map(const drivers::sim::World& world, double las
       for (int x = 0; x < geo.width; ++x) {
         if (solid[geo.index({x, y})] == 0) continue;
         bool face = false;
-        for (const auto [dx, dy] : {std::pair{1, 0}, {-1, 0}, {0, 1}, {0, -1}}) {
+        for (const auto& [dx, dy] : {std::pair{1, 0}, {-1, 0}, {0, 1}, {0, -1}}) {
           const maps::CellIndex n{x + dx, y + dy};
           if (geo.contains(n) && solid[geo.index(n)] == 0) face = true;
         }

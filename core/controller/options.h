@@ -4,6 +4,7 @@
 // safe (start-up only).
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <chrono>
 #include <cstdint>
 

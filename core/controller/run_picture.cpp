@@ -57,7 +57,7 @@ void draw_primitives(cairo_t* cr, const Canvas& c, const drivers::sim::World& w)
       const double cs = std::cos(b->yaw_rad);
       const double sn = std::sin(b->yaw_rad);
       std::vector<Point2D> pts;
-      for (const auto [sx, sy] : {std::pair{-1.0, -1.0}, {1.0, -1.0}, {1.0, 1.0}, {-1.0, 1.0}}) {
+      for (const auto& [sx, sy] : {std::pair{-1.0, -1.0}, {1.0, -1.0}, {1.0, 1.0}, {-1.0, 1.0}}) {
         pts.push_back({cx + cs * sx * hx - sn * sy * hy, cy + sn * sx * hx + cs * sy * hy});
       }
       cairo_set_source_rgba(cr, 0.35, 0.35, 0.6, 0.8);
