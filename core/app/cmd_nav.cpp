@@ -26,6 +26,7 @@ struct NavArgs {
   std::string report;
   std::string png;
   std::string config;
+  std::string trace;
   bool realtime = false;
   bool json = false;
   bool quiet = false;
@@ -58,6 +59,18 @@ int run_nav(const NavArgs& a) {
     if (auto p = controller::write_run_picture(a.png, *task, *maps, *res); !p) {
       throw std::runtime_error(p.error());
     }
+  }
+  if (!a.trace.empty()) {
+    std::FILE* f = std::fopen(a.trace.c_str(), "w");
+    if (f == nullptr) throw std::runtime_error("cannot write the trace '" + a.trace + "'");
+    std::fprintf(f, "t_s est_x est_y est_yaw true_x true_y true_z true_yaw v w state safety_stop local clearance\n");
+    for (const auto& s : res->trace) {
+      std::fprintf(f, "%.3f %.3f %.3f %.3f %.3f %.3f %.3f %.3f %.3f %.3f %s %d %d %.2f\n", s.t_s,
+                   s.estimate.x_m, s.estimate.y_m, s.estimate.yaw_rad, s.truth.x_m, s.truth.y_m,
+                   s.truth.z_m, s.truth.yaw_rad, s.v_mps, s.w_radps, navigator::to_string(s.state),
+                   s.stopped_by_safety ? 1 : 0, s.local_status, s.clearance_m);
+    }
+    std::fclose(f);
   }
   const auto& r = res->report;
   const bool ok = service::report_success(r);
@@ -94,6 +107,8 @@ Command register_nav(CLI::App& parent) {
                 "Real time on CLOCK_MONOTONIC with the simulator in its own thread (default: "
                 "lockstep simulated time)");
   sub->add_option("--config", a->config, "Robot configuration (default: built-in defaults)");
+  sub->add_option("--trace", a->trace,
+                  "Per-cycle trace to write (text: time, estimate, truth, command, state)");
   sub->add_flag("--json", a->json, "Also print the report as one JSON object on stdout");
   sub->add_flag("--quiet", a->quiet, "No log lines on stderr (the summary line stays)");
   return {sub, [a] { return run_nav(*a); }};

@@ -392,6 +392,8 @@ void ControlLoop::follow(std::uint32_t path_id, const navigator::Goal& goal, dou
   const LocalPlannerOutput lp =
       local_->step(pose_, current, *clearance_, base_->state().pitch_rad, dt_s);
   requested_ = {lp.cmd.linear_mps, lp.cmd.angular_radps};
+  local_status_ = lp.status;
+  local_clearance_m_ = lp.clearance_m;
   local_report_ = {local_status(lp.status), local_path_id_};
 }
 
@@ -484,6 +486,8 @@ void ControlLoop::stage_can_out(const rt::CycleInfo&) noexcept {
   t.segway_fault = static_cast<std::uint8_t>(s.fault);
   t.laser_state = static_cast<std::uint8_t>(laser_->state());
   t.scan = have_scan_;
+  t.local_status = static_cast<std::uint8_t>(local_status_);
+  t.clearance_m = static_cast<float>(local_clearance_m_);
   if (amcl_) {
     const AmclEstimate& est = amcl_->estimate();
     t.amcl_health = health_code(est.health);

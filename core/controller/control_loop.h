@@ -208,6 +208,8 @@ class ControlLoop {
   int standstill_left_ = 0;
   navigator::NavigatorOutput nav_out_;
   navigator::LocalReport local_report_;
+  LocalPlannerStatus local_status_ = LocalPlannerStatus::kIdle;
+  double local_clearance_m_ = 0.0;
   std::uint32_t local_path_id_ = 0;
   service::OperatorState operator_;
   safety::VelocityCommand requested_;

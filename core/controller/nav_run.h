@@ -52,6 +52,8 @@ struct TraceSample {
   navigator::MissionState state = navigator::MissionState::kIdle;
   bool tracking = false;  ///< counted in the localization error (planning/following/replanning)
   bool stopped_by_safety = false;
+  std::uint8_t local_status = 0;  ///< LocalPlannerStatus
+  double clearance_m = 0.0;
 };
 
 struct NavRunResult {

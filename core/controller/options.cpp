@@ -171,7 +171,7 @@ ControllerOptions controller_options(const service::Config& c, Mode mode) {
   o.planner.smoothing.shortcut_passes = p.shortcut_passes;
   o.planner.smoothing.corner_passes = p.pull_passes;
   o.planner.smoothing.tolerance_m = p.smoothing_tolerance_m;
-  o.footprint.footprint_radius_m = r.footprint_radius_m;
+  o.footprint.footprint_radius_m = r.footprint_radius_m + o.planning_margin_m;
   o.termination.max_iterations = p.max_iterations;
   o.termination.time_budget = std::chrono::nanoseconds(ms_to_ns(p.time_budget_ms));
   o.seed = p.seed;

@@ -74,6 +74,11 @@ struct ControllerOptions {
 
   planning::PlannerOptions planner;
   planning::FootprintMapOptions footprint;
+  /// The global path keeps this much more clearance than the footprint radius: the elastic
+  /// band needs min_bubble_radius_m of free radius on top of the footprint, measured on the
+  /// costmap's own cells, so a path drawn at exactly the footprint's limit (smoothing pulls
+  /// paths onto it) would be in collision for the band. Ramps 1.2 m wide still fit.
+  double planning_margin_m = 0.06;
   planning::Termination termination;
   /// A start the planner finds too close to an obstacle (the robot brushed a wall) is moved to
   /// the nearest free cell within this radius and the path starts with the real start.
