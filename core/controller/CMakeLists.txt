@@ -3,12 +3,12 @@
 # service (`incline run`). All cross-thread traffic goes through rt/ queues and mailboxes.
 incline_library(NAME incline_core_controller
                 SOURCES options.cpp map_bundle.cpp control_loop.cpp plan_worker.cpp
-                        log_format.cpp nav_run.cpp run_picture.cpp service_run.cpp
+                        log_format.cpp nav_run.cpp map_run.cpp run_picture.cpp service_run.cpp
                 LIBS incline_core_common incline_core_localization incline_core_local_planner
                      incline_core_navigator incline_core_planning incline_core_safety
                      incline_core_service incline_drivers_sim incline_drivers_segway
                      incline_drivers_hokuyo incline_drivers_rgbd incline_maps_costmap
-                     incline_maps_grid incline_rt incline_rt_profile nlohmann_json::nlohmann_json
+                     incline_maps_grid incline_maps_octree incline_maps_slam2d incline_maps_traverse incline_rt incline_rt_profile nlohmann_json::nlohmann_json
                      yaml-cpp PkgConfig::CAIRO)
 incline_app_link(incline_core_controller)
 

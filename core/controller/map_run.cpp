@@ -1,0 +1,437 @@
+#include "core/controller/map_run.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <deque>
+#include <filesystem>
+#include <memory>
+#include <unordered_map>
+#include <vector>
+
+#include "core/controller/channels.h"
+#include "core/controller/control_loop.h"
+#include "core/controller/log_format.h"
+#include "core/controller/map_bundle.h"
+#include "core/controller/options.h"
+#include "drivers/sim/loopback.h"
+#include "drivers/sim/teleop.h"
+#include "maps/grid/map_io.h"
+#include "maps/octree/cloud_queue.h"
+#include "maps/octree/octree_mapper.h"
+#include "maps/slam2d/grid_builder.h"
+#include "maps/slam2d/slam2d.h"
+#include "maps/traverse/map_outputs.h"
+#include "maps/traverse/traversable_map.h"
+#include "rt/clock.h"
+#include "rt/executive.h"
+
+namespace incline::core::controller {
+namespace {
+
+namespace fs = std::filesystem;
+using json = nlohmann::ordered_json;
+constexpr double kNsToS = 1e-9;
+
+/// The control loop's clouds into the octree's hand-off queue. Real-time safe.
+class QueueCloudSink final : public CloudSink {
+ public:
+  explicit QueueCloudSink(maps::CloudQueue& q) : q_(q) {}
+  void publish(const drivers::rgbd::PointCloud& cloud, const Eigen::Isometry3f& odom_T_camera,
+               std::int64_t stamp_ns) noexcept override {
+    maps::CloudFrame* f = q_.try_acquire();
+    if (f == nullptr) return;  // the mapper is behind: dropped and counted by the queue
+    const auto n = static_cast<std::uint32_t>(
+        std::min<std::size_t>(static_cast<std::size_t>(cloud.count), f->points.size()));
+    for (std::uint32_t i = 0; i < n; ++i) {
+      const auto& p = cloud.points[i];
+      f->points[i] = {p.x, p.y, p.z};
+    }
+    f->count = n;
+    f->sequence = ++seq_;
+    f->stamp_s = static_cast<double>(stamp_ns) * kNsToS;
+    f->sensor_in_map = odom_T_camera;  // odometry frame; the mapper side corrects it
+    q_.publish(f);
+  }
+
+ private:
+  maps::CloudQueue& q_;
+  std::uint64_t seq_ = 0;
+};
+
+Eigen::Isometry3f planar(const Pose2D& p) {
+  return Eigen::Isometry3f(Eigen::Translation3f(static_cast<float>(p.x_m),
+                                                static_cast<float>(p.y_m), 0.0F) *
+                           Eigen::AngleAxisf(static_cast<float>(p.yaw_rad),
+                                             Eigen::Vector3f::UnitZ()));
+}
+
+/// Interpolated pose from a time-ordered history (clamped at the ends).
+template <class T, class Get>
+Pose2D pose_at(const std::deque<T>& h, std::int64_t t, Get get) {
+  if (h.empty()) return {};
+  if (t <= h.front().first) return get(h.front());
+  if (t >= h.back().first) return get(h.back());
+  const auto it = std::lower_bound(h.begin(), h.end(), t,
+                                   [](const T& e, std::int64_t v) { return e.first < v; });
+  const auto& b = *it;
+  const auto& a = *(it - 1);
+  const double f = static_cast<double>(t - a.first) / static_cast<double>(b.first - a.first);
+  const Pose2D pa = get(a);
+  const Pose2D pb = get(b);
+  return {pa.x_m + f * (pb.x_m - pa.x_m), pa.y_m + f * (pb.y_m - pa.y_m),
+          normalize_angle(pa.yaw_rad + f * angle_diff(pb.yaw_rad, pa.yaw_rad))};
+}
+
+maps::GroundKind ground_kind(maps::CellReason r) {
+  switch (r) {
+    case maps::CellReason::kFree:
+      return maps::GroundKind::kFloor;
+    case maps::CellReason::kSlope:
+      return maps::GroundKind::kRamp;
+    case maps::CellReason::kUnknown:
+      return maps::GroundKind::kUnknown;
+    default:
+      return maps::GroundKind::kBlocked;
+  }
+}
+
+Expected<void> write_trajectory(const std::string& path, const std::vector<std::int64_t>& stamps,
+                                const std::vector<Pose2D>& poses) {
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  if (f == nullptr) return Error{"cannot write '" + path + "'"};
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    std::fprintf(f, "%.6f %.6f %.6f %.6f\n", static_cast<double>(stamps[i]) * kNsToS,
+                 poses[i].x_m, poses[i].y_m, poses[i].yaw_rad);
+  }
+  const bool ok = std::fclose(f) == 0;
+  if (!ok) return Error{"cannot write '" + path + "'"};
+  return {};
+}
+
+/// What a cloud was inserted with, to place it again with the final SLAM poses.
+struct CloudMeta {
+  Eigen::Isometry3f odom_T_camera = Eigen::Isometry3f::Identity();
+  int scan_index = -1;  ///< the newest SLAM scan when the cloud arrived
+};
+
+}  // namespace
+
+Expected<MapRunResult> run_mapping(const drivers::sim::Task& task, const std::string& out_dir,
+                                   const MapRunOptions& opt) {
+  if (!task.mapping) return Error{task.source + ": the task has no mapping section"};
+  const auto& tour = *task.mapping;
+  if (tour.route.size() < 2) return Error{task.source + ": mapping.route needs two points"};
+  const auto wall0 = std::chrono::steady_clock::now();
+  const auto& mc = opt.config.mapping;
+
+  ControllerOptions o = controller_options(opt.config, Mode::kMapping);
+  o.seed = task.seed;
+  auto lo = drivers::sim::LoopbackOptions::for_mapping(task);
+  lo.depth_enabled = true;
+  auto sim_or = drivers::sim::LoopbackSim::create(task.world, lo);
+  if (!sim_or) return Error{sim_or.error()};
+  auto& sim = **sim_or;
+
+  Channels ch(o.channels);
+  ControlDevices dev{&sim.robot().can(), sim.robot().laser_stream(), &sim.robot().depth()};
+  auto loop_or = ControlLoop::create(o, dev, nullptr, ch);
+  if (!loop_or) return Error{loop_or.error()};
+  auto& loop = **loop_or;
+
+  // The map/plan thread's mapping half.
+  const auto info = sim.robot().depth().info();
+  const int dec = std::max(1, o.cloud.decimation);
+  maps::CloudQueueOptions cqo;
+  cqo.slots = static_cast<std::uint32_t>(std::max(2, mc.frame_queue_capacity));
+  cqo.max_points = static_cast<std::uint32_t>(((info.width + dec - 1) / dec) *
+                                              ((info.height + dec - 1) / dec));
+  maps::CloudQueue clouds(cqo);
+  QueueCloudSink sink(clouds);
+  loop.set_cloud_sink(&sink);
+
+  maps::OctreeMapperOptions mo;
+  mo.map.resolution_m = mc.octree_resolution_m;
+  mo.map.occupancy_threshold = mc.occupancy_threshold;
+  mo.map.prob_hit = mc.prob_hit;
+  mo.map.prob_miss = mc.prob_miss;
+  mo.map.clamp_min = mc.clamp_min;
+  mo.map.clamp_max = mc.clamp_max;
+  mo.map.max_range_m = mc.max_range_m;
+  mo.map.max_points_per_frame = cqo.max_points;
+  mo.keep_keyframes = !opt.true_poses;
+  if (const std::string bad = mo.map.validate(); !bad.empty()) {
+    return Error{"mapping options: " + bad};
+  }
+  maps::OctreeMapper mapper(mo);
+
+  maps::slam2d::Slam2DOptions so;
+  so.laser_in_base = laser_in_base(o.mounts);
+  so.node_min_travel_m = mc.node_min_travel_m;
+  so.node_min_rotation_rad = mc.node_min_rotation_deg * std::numbers::pi / 180.0;
+  so.loop_closure = mc.loop_closure;
+  so.loop_search_radius_m = mc.loop_search_radius_m;
+  so.loop_min_travel_m = mc.loop_min_travel_m;
+  maps::slam2d::Slam2D slam(so);
+  const Pose2D lib = so.laser_in_base;
+  const Pose2D base_in_laser = inverse(lib);
+
+  // The anchor: the map frame is where the operator put the robot, the route's start.
+  const Pose2D start{tour.route[0].x_m, tour.route[0].y_m,
+                     std::atan2(tour.route[1].y_m - tour.route[0].y_m,
+                                tour.route[1].x_m - tour.route[0].x_m)};
+  bool anchored = false;
+  Pose2D anchor;  // map ← odometry frame of the first scan
+
+  std::vector<core::LaserScan> scans;  // kept for the laser grid
+  std::vector<std::int64_t> scan_stamps;
+  std::vector<Pose2D> scan_odom;
+  std::vector<Pose2D> scan_truth;
+  std::unordered_map<std::uint64_t, CloudMeta> meta;
+  std::deque<std::pair<std::int64_t, drivers::sim::Pose3D>> truth;  // for --true-poses
+
+  drivers::sim::TeleopOptions to;
+  to.speed_mps = tour.speed_mps;
+  drivers::sim::TeleopRouteFollower teleop(tour.route, to);
+
+  rt::SimulatedClockOptions sco;
+  sco.start_ns = lo.start_ns;
+  rt::SimulatedClock clock(sco);
+  rt::Executive exec(o.executive, clock);
+  if (const auto s = loop.register_stages(exec); s != rt::AddStageStatus::kOk) {
+    return Error{std::string("registering the control stages: ") + std::string(to_string(s))};
+  }
+
+  std::uint64_t joy_seq = 0;
+  std::uint64_t inserted = 0;
+  std::uint64_t skipped = 0;
+  Eigen::Isometry3f last_inserted = Eigen::Isometry3f::Identity();
+  double last_insert_s = -1e9;
+  bool finished = false;
+  double slam_s = 0.0;
+  double octree_s = 0.0;
+  const double dt_s = static_cast<double>(o.executive.period_us) * 1e-6;
+
+  auto correction = [&]() -> Eigen::Isometry3f {
+    // map ← odom from the newest scan: its SLAM base pose against its odometry.
+    if (scan_odom.empty()) return Eigen::Isometry3f::Identity();
+    const int i = static_cast<int>(scan_odom.size()) - 1;
+    const Pose2D base = compose(compose(anchor, slam.scan_pose(i)), base_in_laser);
+    return planar(compose(base, inverse(scan_odom.back())));
+  };
+
+  exec.arm(lo.start_ns);
+  for (;;) {
+    clock.set_ns(exec.next_release_ns());
+    sim.step_to(clock.now_ns());
+    const auto tp = sim.evaluation().latest();
+    truth.emplace_back(tp.t_ns, tp.pose);
+    while (truth.size() > 256) truth.pop_front();
+    const auto cmd = teleop.update(tp.pose.planar(), dt_s);
+    JoystickMsg& j = ch.joystick.write_buffer();
+    j.seq = ++joy_seq;
+    j.stamp_ns = clock.now_ns();
+    j.v_mps = cmd.v_mps;
+    j.w_radps = cmd.w_radps;
+    ch.joystick.publish();
+    exec.run_cycle();
+
+    // --- the map/plan thread's work, answered before time moves on (lockstep) ---
+    ScanMsg sm;
+    while (ch.scans.try_pop(sm)) {
+      const auto t0 = std::chrono::steady_clock::now();
+      const auto up = slam.add_scan(sm.scan, sm.odom);
+      slam_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      if (up.scan_index < 0) continue;
+      if (!anchored) {
+        // SLAM's frame starts at the first scan's laser odometry pose.
+        anchor = compose(compose(start, lib), inverse(slam.scan_pose(0)));
+        anchored = true;
+      }
+      scans.push_back(sm.scan);
+      scan_stamps.push_back(sm.scan.stamp_ns);
+      scan_odom.push_back(sm.odom);
+      scan_truth.push_back(pose_at(truth, sm.scan.stamp_ns + o.scan_time_offset_ns,
+                                   [](const auto& e) { return e.second.planar(); }));
+    }
+    while (maps::CloudFrame* f = clouds.try_pop()) {
+      const double t_s = f->stamp_s;
+      const std::int64_t t_ns = static_cast<std::int64_t>(std::llround(t_s * 1e9));
+      Eigen::Isometry3f sensor_in_map;
+      if (opt.true_poses) {
+        // The truth at the frame's time, with the camera's mount.
+        drivers::sim::Pose3D p = tp.pose;
+        const Pose2D pl = pose_at(truth, t_ns, [](const auto& e) { return e.second.planar(); });
+        p.x_m = pl.x_m;
+        p.y_m = pl.y_m;
+        p.yaw_rad = pl.yaw_rad;
+        const auto& m = o.mounts;
+        const Eigen::Isometry3f base_T_camera(
+            Eigen::Translation3f(static_cast<float>(m.camera_x_m), static_cast<float>(m.camera_y_m),
+                                 static_cast<float>(m.camera_z_m)) *
+            Eigen::AngleAxisf(static_cast<float>(m.camera_pitch_down_rad), Eigen::Vector3f::UnitY()));
+        sensor_in_map = p.isometry().cast<float>() * base_T_camera;
+      } else {
+        if (!anchored) {
+          clouds.release(f);  // no SLAM pose yet to place it with
+          continue;
+        }
+        meta[f->sequence] = {f->sensor_in_map, static_cast<int>(scan_odom.size()) - 1};
+        sensor_in_map = correction() * f->sensor_in_map;
+      }
+      const double moved_m =
+          static_cast<double>((sensor_in_map.translation() - last_inserted.translation()).norm());
+      const double turned_rad = static_cast<double>(
+          Eigen::AngleAxisf(sensor_in_map.linear().transpose() * last_inserted.linear()).angle());
+      const bool moved = moved_m >= opt.insert_min_translation_m ||
+                         turned_rad >= opt.insert_min_rotation_rad ||
+          t_s - last_insert_s >= opt.insert_max_interval_s;
+      if (moved) {
+        f->sensor_in_map = sensor_in_map;
+        const auto t0 = std::chrono::steady_clock::now();
+        (void)mapper.integrate(*f);
+        octree_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        last_inserted = sensor_in_map;
+        last_insert_s = t_s;
+        ++inserted;
+      } else {
+        ++skipped;
+      }
+      clouds.release(f);
+    }
+    LogEvent e;
+    while (ch.log.try_pop(e)) {
+      if (opt.log) opt.log(format_log(e, lo.start_ns));
+    }
+    Telemetry tel;
+    while (ch.telemetry.try_pop(tel)) {
+    }
+    if (cmd.done) {
+      finished = true;
+      break;
+    }
+    if (sim.evaluation().fallen()) break;
+    if (static_cast<double>(clock.now_ns() - lo.start_ns) * kNsToS > opt.time_limit_s) break;
+  }
+  const double tour_wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+
+  if (scans.empty()) return Error{"the tour produced no laser scans"};
+
+  // Final SLAM poses (map frame) and the octree rebuilt with them.
+  std::vector<Pose2D> laser_poses(scans.size());
+  for (std::size_t i = 0; i < scans.size(); ++i) {
+    laser_poses[i] = compose(anchor, slam.scan_pose(static_cast<int>(i)));
+  }
+  std::size_t rebuilt = 0;
+  if (!opt.true_poses) {
+    const auto t0 = std::chrono::steady_clock::now();
+    rebuilt = mapper.rebuild([&](const maps::Keyframe& k) -> std::optional<Eigen::Isometry3f> {
+      const auto it = meta.find(k.sequence);
+      if (it == meta.end() || it->second.scan_index < 0) return std::nullopt;
+      const auto i = static_cast<std::size_t>(it->second.scan_index);
+      const Pose2D base = compose(laser_poses[i], base_in_laser);
+      return planar(compose(base, inverse(scan_odom[i]))) * it->second.odom_T_camera;
+    });
+    octree_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+
+  std::error_code ec;
+  fs::create_directories(out_dir, ec);
+  if (ec) return Error{out_dir + ": cannot create: " + ec.message()};
+  const fs::path dir(out_dir);
+  if (auto r = mapper.map().save_bt((dir / "octree.bt").string()); !r) return Error{r.error()};
+
+  maps::TraverseOptions tr;
+  tr.method = mc.method == service::TraverseMethod::kHeightmap ? maps::TraverseMethod::kHeightMap
+                                                               : maps::TraverseMethod::kLayers;
+  tr.layers = mc.layers;
+  tr.layer_spacing_m = mc.layer_spacing_m;
+  tr.theta_rad = opt.config.robot.max_climb_slope_deg * std::numbers::pi / 180.0;
+  tr.robot_height_m = opt.config.robot.height_m;
+  tr.footprint_radius_m = opt.config.robot.footprint_radius_m;
+  if (const std::string bad = tr.validate(mc.octree_resolution_m); !bad.empty()) {
+    return Error{"traverse options: " + bad};
+  }
+  const auto t_tr = std::chrono::steady_clock::now();
+  auto tm = maps::build_traversable_map(mapper.map().tree(), tr);
+  if (!tm) return Error{"traversable map: " + tm.error()};
+  const double traverse_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_tr).count();
+  if (auto r = maps::write_map_dir(*tm, out_dir); !r) return Error{r.error()};
+
+  // AMCL's laser map from the SLAM poses, on the traversable map's grid alignment.
+  maps::slam2d::GridBuilderOptions gb;
+  gb.resolution_m = tm->grid.geometry().resolution_m;
+  auto laser_grid = maps::slam2d::build_occupancy_grid(laser_poses, scans, gb);
+  if (!laser_grid) return Error{"laser map: " + laser_grid.error()};
+  if (auto r = maps::save_map(*laser_grid, (dir / "laser.yaml").string()); !r) {
+    return Error{r.error()};
+  }
+  GroundData g;
+  g.geometry = tm->ground.geometry;
+  g.height_m = tm->ground.height_m;
+  g.kind.resize(tm->reason.size());
+  for (std::size_t i = 0; i < tm->reason.size(); ++i) {
+    g.kind[i] = static_cast<std::uint8_t>(ground_kind(tm->reason[i]));
+  }
+  if (auto r = save_ground(g, out_dir); !r) return Error{r.error()};
+  if (auto r = write_trajectory((dir / "trajectory.txt").string(), scan_stamps, laser_poses); !r) {
+    return Error{r.error()};
+  }
+
+  // The SLAM's error against the truth (base poses, in the anchored frame: no alignment).
+  double se = 0.0;
+  double max_e = 0.0;
+  for (std::size_t i = 0; i < laser_poses.size(); ++i) {
+    const Pose2D b = compose(laser_poses[i], base_in_laser);
+    const double e = std::hypot(b.x_m - scan_truth[i].x_m, b.y_m - scan_truth[i].y_m);
+    se += e * e;
+    max_e = std::max(max_e, e);
+  }
+  const auto& st = slam.statistics();
+  const auto tally = sim.evaluation().safety();
+  MapRunResult res;
+  res.finished = finished;
+  res.stats = {
+      {"task", task.name},
+      {"world", task.world.name},
+      {"seed", task.seed},
+      {"out", out_dir},
+      {"poses", opt.true_poses ? "truth" : "slam"},
+      {"finished", finished},
+      {"tour_s", static_cast<double>(clock.now_ns() - lo.start_ns) * kNsToS},
+      {"distance_m", sim.evaluation().distance_m()},
+      {"collisions", tally.collisions},
+      {"stair_entries", tally.stair_entries},
+      {"slam",
+       {{"scans", st.scans},
+        {"nodes", st.nodes},
+        {"loops_accepted", st.loops_accepted},
+        {"optimizations", st.optimizations},
+        {"rms_xy_m", std::sqrt(se / static_cast<double>(laser_poses.size()))},
+        {"max_xy_m", max_e},
+        {"cpu_s", slam_s}}},
+      {"octree",
+       {{"frames_inserted", inserted},
+        {"frames_skipped", skipped},
+        {"frames_dropped", clouds.dropped()},
+        {"keyframes_rebuilt", rebuilt},
+        {"cpu_s", octree_s}}},
+      {"traversable",
+       {{"ms", traverse_ms},
+        {"layers", tm->layers.size()},
+        {"cells_free", tm->stats.cells_free},
+        {"cells_occupied", tm->stats.cells_occupied},
+        {"cells_unknown", tm->stats.cells_unknown}}},
+      {"rt",
+       {{"cycles", exec.cycles()},
+        {"deadline_misses", exec.deadline_misses()},
+        {"heap_allocs_after_init", exec.heap_allocs_after_init()}}},
+      {"wall_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count()},
+      {"tour_wall_s", tour_wall_s}};
+  return res;
+}
+
+}  // namespace incline::core::controller
