@@ -110,6 +110,99 @@ Expected<void> write_trajectory(const std::string& path, const std::vector<std::
   return {};
 }
 
+struct Completion {
+  int swept = 0;
+  int holes = 0;
+  int hole_cells = 0;
+};
+
+/// Completes the traversable map where the camera cannot see but the tour proves the floor:
+///  * the robot's own footprint along the tour (it stood there: unknown cells become free),
+///  * small unknown holes in observed floor (the decimated depth rays meet the floor far apart
+///    at grazing angles and leave unobserved voxels between them): a 4-connected unknown
+///    component of at most max_hole_cells cells, off the map border, whose every neighbour is
+///    free floor or an obstacle seen from the floor (a wall's foot; no step, stairs, slope or
+///    slope edge next to it) becomes free floor at the free neighbours' mean height.
+/// Occupied cells are never changed.
+Completion complete_map(maps::TraversableMap& tm, const std::vector<Pose2D>& base_poses,
+                        double footprint_radius_m, int max_hole_cells) {
+  Completion c;
+  auto& grid = tm.grid;
+  const auto& geo = grid.geometry();
+  const int w = geo.width;
+  const int h = geo.height;
+  const double res = geo.resolution_m;
+  auto idx = [&](int x, int y) { return static_cast<std::size_t>(y) * static_cast<std::size_t>(w) + static_cast<std::size_t>(x); };
+  auto make_free = [&](int x, int y, float height) {
+    grid.set(x, y, maps::cell::kFree);
+    tm.reason[idx(x, y)] = maps::CellReason::kFree;
+    if (tm.ground.geometry == geo) tm.ground.height_m[idx(x, y)] = height;
+  };
+  const int rc = static_cast<int>(std::ceil(footprint_radius_m / res));
+  const float floor_z = static_cast<float>(tm.stats.base_height_m);
+  for (std::size_t k = 0; k < base_poses.size(); k += 4) {
+    const auto cc = geo.world_to_cell(base_poses[k].x_m, base_poses[k].y_m);
+    for (int dy = -rc; dy <= rc; ++dy) {
+      for (int dx = -rc; dx <= rc; ++dx) {
+        const maps::CellIndex n{cc.x + dx, cc.y + dy};
+        if (!geo.contains(n) || !grid.is_unknown(n)) continue;
+        if (std::hypot(dx, dy) * res > footprint_radius_m) continue;
+        make_free(n.x, n.y, floor_z);
+        ++c.swept;
+      }
+    }
+  }
+  std::vector<std::uint8_t> seen(geo.size(), 0);
+  std::vector<maps::CellIndex> comp;
+  std::vector<maps::CellIndex> stack;
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      if (seen[idx(x, y)] != 0 || !grid.is_unknown({x, y})) continue;
+      comp.clear();
+      stack.assign(1, {x, y});
+      seen[idx(x, y)] = 1;
+      bool ok = true;
+      double zsum = 0.0;
+      int zn = 0;
+      while (!stack.empty()) {
+        const auto q = stack.back();
+        stack.pop_back();
+        comp.push_back(q);
+        if (q.x == 0 || q.y == 0 || q.x == w - 1 || q.y == h - 1) ok = false;
+        for (int dy = -1; dy <= 1; ++dy) {
+          for (int dx = -1; dx <= 1; ++dx) {
+            const maps::CellIndex n{q.x + dx, q.y + dy};
+            if ((dx == 0 && dy == 0) || !geo.contains(n)) continue;
+            if (grid.is_unknown(n)) {
+              if ((dx == 0 || dy == 0) && seen[idx(n.x, n.y)] == 0) {
+                seen[idx(n.x, n.y)] = 1;
+                stack.push_back(n);
+              }
+              continue;
+            }
+            const auto why = tm.reason[idx(n.x, n.y)];
+            if (why != maps::CellReason::kFree && why != maps::CellReason::kObstacle) {
+              ok = false;  // next to a step, stairs, a slope's edge: leave it unknown
+            } else if (why == maps::CellReason::kFree && tm.ground.geometry == geo) {
+              const float z = tm.ground.height_m[idx(n.x, n.y)];
+              if (std::isfinite(z)) {
+                zsum += static_cast<double>(z);
+                ++zn;
+              }
+            }
+          }
+        }
+      }
+      if (!ok || static_cast<int>(comp.size()) > max_hole_cells) continue;
+      const float z = zn > 0 ? static_cast<float>(zsum / zn) : floor_z;
+      for (const auto& q : comp) make_free(q.x, q.y, z);
+      ++c.holes;
+      c.hole_cells += static_cast<int>(comp.size());
+    }
+  }
+  return c;
+}
+
 /// What a cloud was inserted with, to place it again with the final SLAM poses.
 struct CloudMeta {
   Eigen::Isometry3f odom_T_camera = Eigen::Isometry3f::Identity();
@@ -204,6 +297,9 @@ Expected<MapRunResult> run_mapping(const drivers::sim::Task& task, const std::st
   }
 
   std::uint64_t joy_seq = 0;
+  double spun_rad = 0.0;
+  double last_yaw = 0.0;
+  bool have_yaw = false;
   std::uint64_t inserted = 0;
   std::uint64_t skipped = 0;
   Eigen::Isometry3f last_inserted = Eigen::Isometry3f::Identity();
@@ -228,7 +324,17 @@ Expected<MapRunResult> run_mapping(const drivers::sim::Task& task, const std::st
     const auto tp = sim.evaluation().latest();
     truth.emplace_back(tp.t_ns, tp.pose);
     while (truth.size() > 256) truth.pop_front();
-    const auto cmd = teleop.update(tp.pose.planar(), dt_s);
+    drivers::sim::TeleopCommand cmd;
+    if (spun_rad < opt.spin_at_start_rad) {
+      // The operator first turns the robot once on the spot, so the camera sees around the
+      // start (it sees the floor from 0.7 m ahead only, and the route leaves the start behind).
+      if (have_yaw) spun_rad += std::abs(angle_diff(tp.pose.yaw_rad, last_yaw));
+      last_yaw = tp.pose.yaw_rad;
+      have_yaw = true;
+      cmd.w_radps = opt.spin_rate_radps;
+    } else {
+      cmd = teleop.update(tp.pose.planar(), dt_s);
+    }
     JoystickMsg& j = ch.joystick.write_buffer();
     j.seq = ++joy_seq;
     j.stamp_ns = clock.now_ns();
@@ -359,6 +465,12 @@ Expected<MapRunResult> run_mapping(const drivers::sim::Task& task, const std::st
   if (!tm) return Error{"traversable map: " + tm.error()};
   const double traverse_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_tr).count();
+  std::vector<Pose2D> base_poses(laser_poses.size());
+  for (std::size_t i = 0; i < laser_poses.size(); ++i) {
+    base_poses[i] = compose(laser_poses[i], base_in_laser);
+  }
+  const Completion comp = complete_map(*tm, base_poses, opt.config.robot.footprint_radius_m,
+                                       opt.max_hole_cells);
   if (auto r = maps::write_map_dir(*tm, out_dir); !r) return Error{r.error()};
 
   // AMCL's laser map from the SLAM poses, on the traversable map's grid alignment.
@@ -424,7 +536,10 @@ Expected<MapRunResult> run_mapping(const drivers::sim::Task& task, const std::st
         {"layers", tm->layers.size()},
         {"cells_free", tm->stats.cells_free},
         {"cells_occupied", tm->stats.cells_occupied},
-        {"cells_unknown", tm->stats.cells_unknown}}},
+        {"cells_unknown", tm->stats.cells_unknown},
+        {"completed_swept_cells", comp.swept},
+        {"completed_holes", comp.holes},
+        {"completed_hole_cells", comp.hole_cells}}},
       {"rt",
        {{"cycles", exec.cycles()},
         {"deadline_misses", exec.deadline_misses()},

@@ -37,7 +37,12 @@ struct MapRunOptions {
   double insert_min_translation_m = 0.10;
   double insert_min_rotation_rad = 0.10;
   double insert_max_interval_s = 1.0;
-  double time_limit_s = 600.0;  ///< the tour gives up after this much simulated time
+  /// Before the route, the robot turns this much on the spot at the start (0: not at all).
+  double spin_at_start_rad = 2.0 * 3.141592653589793;
+  double spin_rate_radps = 0.5;
+  double time_limit_s = 600.0;
+  /// Unknown holes in observed floor up to this many cells are filled (see map_run.cpp).
+  int max_hole_cells = 2000;  ///< the tour gives up after this much simulated time
   std::function<void(const std::string&)> log;
 };
 
