@@ -55,10 +55,10 @@ cyclictest: deps
 	$(CMAKE) --build build-bench -j $(JOBS) --target incline
 	./tests/bench/rt_cyclictest_compare.sh build-bench
 
-# Until `incline demo` exists, the demo runs what does: the control loop's latency profile.
+# The café in loopback mode: mapping tour, traversable map, the five navigation tasks;
+# out/demo/report.md, the JSON reports and the pictures.
 demo: build
-	@echo "demo: 'incline demo' is not built yet; running what exists: incline profile --seconds 5" >&2
-	./build/incline profile --seconds 5
+	./build/incline demo --out out/demo
 
 cross-aarch64: deps
 	$(CONFIGURE) -B build-aarch64 -DCMAKE_TOOLCHAIN_FILE=toolchain/aarch64-linux-gnu.cmake \
