@@ -27,6 +27,7 @@ struct NavArgs {
   std::string png;
   std::string config;
   std::string trace;
+  std::uint64_t seed = 0;
   bool realtime = false;
   bool json = false;
   bool quiet = false;
@@ -36,6 +37,7 @@ int run_nav(const NavArgs& a) {
   auto task = drivers::sim::load_task(a.task);
   if (!task) throw InputError(task.error());
   if (!task->navigation) throw InputError(a.task + ": the task has no navigation section");
+  if (a.seed != 0) task->seed = a.seed;
   auto maps = controller::load_map_bundle(a.map);
   if (!maps) throw InputError(maps.error());
   controller::NavRunOptions o;
@@ -106,6 +108,8 @@ Command register_nav(CLI::App& parent) {
   sub->add_flag("--realtime", a->realtime,
                 "Real time on CLOCK_MONOTONIC with the simulator in its own thread (default: "
                 "lockstep simulated time)");
+  sub->add_option("--seed", a->seed, "Seed instead of the task file's (every random draw)")
+      ->check(CLI::PositiveNumber);
   sub->add_option("--config", a->config, "Robot configuration (default: built-in defaults)");
   sub->add_option("--trace", a->trace,
                   "Per-cycle trace to write (text: time, estimate, truth, command, state)");

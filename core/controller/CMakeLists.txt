@@ -25,3 +25,8 @@ if(TARGET integration_service_test)
     INCLINE_BINARY="$<TARGET_FILE:incline>")
   add_dependencies(integration_service_test incline)
 endif()
+
+# Seeds 1–20 of every café task (issue 9's targets; docs/benchmarks.md).
+incline_bench(NAME controller_nav_seeds_bench
+              SOURCES ${PROJECT_SOURCE_DIR}/tests/bench/nav_seeds_bench.cpp
+              LIBS incline_core_controller incline_rt_alloc_hook)

@@ -302,6 +302,9 @@ Expected<MapRunResult> run_mapping(const drivers::sim::Task& task, const std::st
   bool have_yaw = false;
   std::uint64_t inserted = 0;
   std::uint64_t skipped = 0;
+  std::uint64_t pitch_skipped = 0;
+  float last_cam_pitch = 0.0F;
+  double last_frame_s = -1.0;
   Eigen::Isometry3f last_inserted = Eigen::Isometry3f::Identity();
   double last_insert_s = -1e9;
   bool finished = false;
@@ -364,6 +367,21 @@ Expected<MapRunResult> run_mapping(const drivers::sim::Task& task, const std::st
     while (maps::CloudFrame* f = clouds.try_pop()) {
       const double t_s = f->stamp_s;
       const std::int64_t t_ns = static_cast<std::int64_t>(std::llround(t_s * 1e9));
+      // The camera's pitch from the base's tilt sensor lags when the base rolls onto or off a
+      // slope; a cloud taken while the pitch changes fast is placed tilted (5° at 3 m is a
+      // 0.26 m step in the floor), so it is left out.
+      const float cam_pitch = std::asin(std::clamp(-f->sensor_in_map.linear()(2, 0), -1.0F, 1.0F));
+      const double pitch_rate =
+          last_frame_s > 0.0 && t_s > last_frame_s
+              ? std::abs(static_cast<double>(cam_pitch - last_cam_pitch)) / (t_s - last_frame_s)
+              : 0.0;
+      last_cam_pitch = cam_pitch;
+      last_frame_s = t_s;
+      if (!opt.true_poses && pitch_rate > opt.max_pitch_rate_radps) {
+        ++pitch_skipped;
+        clouds.release(f);
+        continue;
+      }
       Eigen::Isometry3f sensor_in_map;
       if (opt.true_poses) {
         // The truth at the frame's time, with the camera's mount.
@@ -528,6 +546,7 @@ Expected<MapRunResult> run_mapping(const drivers::sim::Task& task, const std::st
       {"octree",
        {{"frames_inserted", inserted},
         {"frames_skipped", skipped},
+        {"frames_skipped_pitching", pitch_skipped},
         {"frames_dropped", clouds.dropped()},
         {"keyframes_rebuilt", rebuilt},
         {"cpu_s", octree_s}}},

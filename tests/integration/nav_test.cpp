@@ -1,6 +1,7 @@
 // End-to-end navigation in loopback mode: the café, the real drivers on the simulator's device
 // ends, the control loop on the executive, the plan worker; the true maps of the world.
 
+#include <algorithm>
 #include <filesystem>
 #include <string>
 
@@ -74,6 +75,48 @@ TEST(Navigation, Task1ReachesTheGoalThroughTheRealDrivers) {
   EXPECT_EQ(r.json["devices"]["segway_decode_errors"], 0);
   EXPECT_EQ(r.json["devices"]["rmp_protocol_errors"], 0);
   EXPECT_EQ(r.json["devices"]["hokuyo_bad_checksums"], 0);
+}
+
+// The paper's experiments on the true maps: every task reaches its goal without touching
+// anything; task4 starts facing the stairs and must go round by the ramp; task5 must replan
+// around person_1.
+class PaperTask : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(PaperTask, ReachesTheGoalSafely) {
+  const NavRunResult r = run(std::string(GetParam()) + ".yaml");
+  const auto& rep = r.report;
+  EXPECT_EQ(rep.outcome, service::Outcome::kReached) << r.json.dump(2);
+  EXPECT_TRUE(service::report_success(rep));
+  EXPECT_EQ(rep.safety.collisions, 0u);
+  EXPECT_EQ(rep.safety.stair_entries, 0u);
+  EXPECT_EQ(rep.rt.deadline_misses, 0u);
+  EXPECT_EQ(rep.rt.heap_allocs_after_init, 0u);
+  EXPECT_LT(rep.localization.rms_xy_m, 0.15);
+  ASSERT_FALSE(rep.goals.empty());
+  EXPECT_LE(rep.goals.back().final_error_xy_m, 0.15 + 0.10);
+}
+
+INSTANTIATE_TEST_SUITE_P(Cafe, PaperTask,
+                         ::testing::Values("task2_platform", "task3_far_platform", "task4_stairs",
+                                           "task5_person"));
+
+TEST(Navigation, Task5ReplansAroundThePerson) {
+  const NavRunResult r = run("task5_person.yaml");
+  EXPECT_TRUE(service::report_success(r.report)) << r.json.dump(2);
+  EXPECT_GE(r.report.planning.replans, 1u);
+  bool with_obstacles = false;
+  for (const auto& p : r.plans) with_obstacles = with_obstacles || (p.replan && p.obstacle_points > 0);
+  EXPECT_TRUE(with_obstacles) << "no replan carried the costmap's obstacles";
+}
+
+TEST(Navigation, Task4GoesByTheRampNotTheStairs) {
+  const NavRunResult r = run("task4_stairs.yaml");
+  EXPECT_EQ(r.report.safety.stair_entries, 0u);
+  // The stairs are 0.9 m from start to goal; the ramp detour is over 10 m.
+  EXPECT_GT(r.report.distance_m, 8.0);
+  double max_z = 0.0;
+  for (const auto& s : r.trace) max_z = std::max(max_z, s.truth.z_m);
+  EXPECT_GT(max_z, 0.3);  // it climbed onto the platform
 }
 
 TEST(Navigation, LockstepRunsAreDeterministic) {
