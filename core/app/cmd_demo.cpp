@@ -134,8 +134,7 @@ int run_demo(const DemoArgs& a) {
   if (!mapped) throw std::runtime_error(mapped.error());
   const auto& ms = mapped->stats;
   std::fprintf(stderr, "incline demo: map done (%.1f s wall): SLAM RMS %.3f m, %s\n",
-               ms["wall_s"].get<double>(), ms["slam"]["rms_xy_m"].get<double>(),
-               map_dir.c_str());
+               ms["wall_s"].get<double>(), ms["slam"]["rms_xy_m"].get<double>(), map_dir.c_str());
   auto maps = controller::load_map_bundle(map_dir);
   if (!maps) throw std::runtime_error(maps.error());
 
@@ -170,10 +169,10 @@ int run_demo(const DemoArgs& a) {
        << static_cast<int>(wall_s) << " s.\n\n";
     md << "## Mapping tour\n\n"
        << "`incline map " << a.tasks << "/mapping_tour.yaml --out " << map_dir << "`: tour "
-       << (mapped->finished ? "finished" : "NOT finished") << ", "
-       << ms["tour_s"].get<double>() << " s simulated, " << ms["distance_m"].get<double>()
-       << " m; 2D SLAM " << ms["slam"]["nodes"].get<int>() << " nodes, "
-       << ms["slam"]["loops_accepted"].get<int>() << " loop closures, RMS error against the "
+       << (mapped->finished ? "finished" : "NOT finished") << ", " << ms["tour_s"].get<double>()
+       << " s simulated, " << ms["distance_m"].get<double>() << " m; 2D SLAM "
+       << ms["slam"]["nodes"].get<int>() << " nodes, " << ms["slam"]["loops_accepted"].get<int>()
+       << " loop closures, RMS error against the "
        << "truth " << ms["slam"]["rms_xy_m"].get<double>() * 100.0 << " cm; "
        << ms["octree"]["frames_inserted"].get<std::uint64_t>() << " depth clouds in the octree; "
        << "traversable map in " << ms["traversable"]["ms"].get<double>() << " ms; collisions "
@@ -191,8 +190,7 @@ int run_demo(const DemoArgs& a) {
   bool all_ok = mapped->finished;
   for (const auto& r : rows) all_ok = all_ok && r.ran && service::report_success(r.res.report);
   std::fprintf(stderr, "incline demo: %s; report %s/report.md (wall %.0f s)\n",
-               all_ok ? "every task succeeded" : "NOT every task succeeded", a.out.c_str(),
-               wall_s);
+               all_ok ? "every task succeeded" : "NOT every task succeeded", a.out.c_str(), wall_s);
   return all_ok ? kExitOk : kExitFailed;
 }
 
@@ -201,8 +199,9 @@ int run_demo(const DemoArgs& a) {
 Command register_demo(CLI::App& parent) {
   auto a = std::make_shared<DemoArgs>();
   CLI::App* sub = parent.add_subcommand(
-      "demo", "Map the café on the tour, derive the traversable map, run the navigation tasks, "
-              "write DIR/report.md, the JSON reports and the pictures");
+      "demo",
+      "Map the café on the tour, derive the traversable map, run the navigation tasks, "
+      "write DIR/report.md, the JSON reports and the pictures");
   sub->add_option("--out", a->out, "Output directory (default out/demo)");
   sub->add_option("--tasks", a->tasks, "Folder of the task files (default config/tasks)");
   sub->add_option("--config", a->config, "Robot configuration (default: built-in defaults)");

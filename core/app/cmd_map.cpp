@@ -69,8 +69,9 @@ int run_map(const MapArgs& a) {
 Command register_map(CLI::App& parent) {
   auto a = std::make_shared<MapArgs>();
   CLI::App* sub = parent.add_subcommand(
-      "map", "Loopback mapping tour: 2D SLAM + RGB-D clouds into the octree, then the layers and "
-             "the traversable map");
+      "map",
+      "Loopback mapping tour: 2D SLAM + RGB-D clouds into the octree, then the layers and "
+      "the traversable map");
   sub->add_option("task", a->task, "Task file with a mapping section")->required();
   sub->add_option("--out", a->out, "Map directory to write")->required();
   sub->add_flag("--true-poses", a->true_poses,

@@ -49,7 +49,8 @@ int run_nav(const NavArgs& a) {
   o.realtime = a.realtime;
   if (!a.quiet) o.log = [](const std::string& line) { std::fprintf(stderr, "%s\n", line.c_str()); };
   if (maps->laser_from_traversable) {
-    std::fprintf(stderr, "incline nav: %s has no laser.yaml; AMCL localizes in the traversable map\n",
+    std::fprintf(stderr,
+                 "incline nav: %s has no laser.yaml; AMCL localizes in the traversable map\n",
                  a.map.c_str());
   }
   auto res = controller::run_navigation(*task, *maps, o);
@@ -65,7 +66,9 @@ int run_nav(const NavArgs& a) {
   if (!a.trace.empty()) {
     std::FILE* f = std::fopen(a.trace.c_str(), "w");
     if (f == nullptr) throw std::runtime_error("cannot write the trace '" + a.trace + "'");
-    std::fprintf(f, "t_s est_x est_y est_yaw true_x true_y true_z true_yaw v w state safety_stop local clearance\n");
+    std::fprintf(f,
+                 "t_s est_x est_y est_yaw true_x true_y true_z true_yaw v w state safety_stop "
+                 "local clearance\n");
     for (const auto& s : res->trace) {
       std::fprintf(f, "%.3f %.3f %.3f %.3f %.3f %.3f %.3f %.3f %.3f %.3f %s %d %d %.2f\n", s.t_s,
                    s.estimate.x_m, s.estimate.y_m, s.estimate.yaw_rad, s.truth.x_m, s.truth.y_m,
@@ -81,10 +84,10 @@ int run_nav(const NavArgs& a) {
                "(median %.2f ms, %llu replans); collisions %llu, stair entries %llu; "
                "localization RMS %.3f m / %.2f deg; deadline misses %llu, heap allocations "
                "after init %llu; wall %.1f s\n",
-               r.task.c_str(), static_cast<unsigned long long>(r.seed),
-               ok ? "success" : "FAILED", service::to_string(r.outcome), r.time_s, r.distance_m,
-               r.avg_speed_mps, static_cast<unsigned long long>(r.planning.count),
-               r.planning.median_ms, static_cast<unsigned long long>(r.planning.replans),
+               r.task.c_str(), static_cast<unsigned long long>(r.seed), ok ? "success" : "FAILED",
+               service::to_string(r.outcome), r.time_s, r.distance_m, r.avg_speed_mps,
+               static_cast<unsigned long long>(r.planning.count), r.planning.median_ms,
+               static_cast<unsigned long long>(r.planning.replans),
                static_cast<unsigned long long>(r.safety.collisions),
                static_cast<unsigned long long>(r.safety.stair_entries), r.localization.rms_xy_m,
                r.localization.rms_yaw_rad * 180.0 / 3.141592653589793,
@@ -101,8 +104,7 @@ Command register_nav(CLI::App& parent) {
   CLI::App* sub = parent.add_subcommand(
       "nav", "Loopback navigation run of a task on a map directory: writes the run report");
   sub->add_option("task", a->task, "Task file (config/tasks/*.yaml)")->required();
-  sub->add_option("--map", a->map, "Map directory (traversable.yaml, laser.yaml, ...)")
-      ->required();
+  sub->add_option("--map", a->map, "Map directory (traversable.yaml, laser.yaml, ...)")->required();
   sub->add_option("--report", a->report, "Run report (JSON) to write")->required();
   sub->add_option("--png", a->png, "Picture of the run to write (PNG)");
   sub->add_flag("--realtime", a->realtime,

@@ -27,8 +27,9 @@ int run_run(const RunArgs& a) {
 Command register_run(CLI::App& parent) {
   auto a = std::make_shared<RunArgs>();
   CLI::App* sub = parent.add_subcommand(
-      "run", "The service: the control loop on the robot (mode: hardware) or against the "
-             "simulator in real time (mode: loopback); goals and status on the control socket");
+      "run",
+      "The service: the control loop on the robot (mode: hardware) or against the "
+      "simulator in real time (mode: loopback); goals and status on the control socket");
   sub->add_option("--config", a->config, "Configuration file (config/incline.yaml)")->required();
   return {sub, [a] { return run_run(*a); }};
 }

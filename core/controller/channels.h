@@ -115,7 +115,7 @@ struct Telemetry {
   std::uint32_t replans = 0;
   std::uint8_t segway_fault = 0;
   std::uint8_t laser_state = 0;
-  bool scan = false;  ///< a new scan was taken this cycle
+  bool scan = false;              ///< a new scan was taken this cycle
   std::uint8_t local_status = 0;  ///< LocalPlannerStatus of the band this cycle
   float clearance_m = 0.0F;       ///< the band's free radius around the robot
 };

@@ -191,7 +191,8 @@ ControlLoop::OdomSample ControlLoop::odom_at(std::int64_t t_ns) const noexcept {
       const OdomSample& newer = at(k - 1);
       const double span = static_cast<double>(newer.t_ns - older.t_ns);
       const double f = span > 0 ? static_cast<double>(t_ns - older.t_ns) / span : 1.0;
-      return {t_ns, interpolate(older.odom, newer.odom, f), older.z_m + f * (newer.z_m - older.z_m)};
+      return {t_ns, interpolate(older.odom, newer.odom, f),
+              older.z_m + f * (newer.z_m - older.z_m)};
     }
   }
   return at(odom_count_ - 1);
@@ -241,7 +242,8 @@ void ControlLoop::stage_odometry(const rt::CycleInfo&) noexcept {
         const Eigen::Isometry3f base_T_camera =
             Eigen::Translation3f(static_cast<float>(m.camera_x_m), static_cast<float>(m.camera_y_m),
                                  static_cast<float>(m.camera_z_m)) *
-            Eigen::AngleAxisf(static_cast<float>(m.camera_pitch_down_rad), Eigen::Vector3f::UnitY());
+            Eigen::AngleAxisf(static_cast<float>(m.camera_pitch_down_rad),
+                              Eigen::Vector3f::UnitY());
         cloud_sink_->publish(cloud_, odom_T_base * base_T_camera, depth_frame_.stamp_ns);
       }
     }
@@ -336,10 +338,10 @@ void ControlLoop::stage_navigator(const rt::CycleInfo&) noexcept {
   in.localization.var_x_m2 = est.covariance(0, 0);
   in.localization.var_y_m2 = est.covariance(1, 1);
   in.localization.var_yaw_rad2 = est.covariance(2, 2);
-  in.localization.health = est.health == LocalizationHealth::kLost ||
-                                   est.health == LocalizationHealth::kUninitialized
-                               ? navigator::LocalizationHealth::kLost
-                               : navigator::LocalizationHealth::kOk;
+  in.localization.health =
+      est.health == LocalizationHealth::kLost || est.health == LocalizationHealth::kUninitialized
+          ? navigator::LocalizationHealth::kLost
+          : navigator::LocalizationHealth::kOk;
   in.localization.stamp_ns = loc_stamp_ns_;
   in.local = local_report_;
   navigator::PlanResult result;
@@ -509,8 +511,7 @@ void ControlLoop::stage_can_out(const rt::CycleInfo&) noexcept {
   if (ns.state != last_state_ || ns.reason != last_reason_) {
     last_state_ = ns.state;
     last_reason_ = ns.reason;
-    log(now_ns_, LogKind::kNavState, static_cast<double>(ns.state),
-        static_cast<double>(ns.reason));
+    log(now_ns_, LogKind::kNavState, static_cast<double>(ns.state), static_cast<double>(ns.reason));
   }
   if (nav_out_.goal_finished) {
     log(now_ns_, LogKind::kGoalFinished, nav_out_.finished_goal_index,
@@ -535,9 +536,9 @@ void ControlLoop::stage_can_out(const rt::CycleInfo&) noexcept {
     log(now_ns_, LogKind::kLaserState, static_cast<double>(last_laser_));
   }
   // The status snapshot, every status period.
-  const auto every = static_cast<std::uint64_t>(std::max<double>(
-      1.0, std::round(o_.service.status_period_ms * 1000.0 /
-                      static_cast<double>(o_.executive.period_us))));
+  const auto every = static_cast<std::uint64_t>(
+      std::max<double>(1.0, std::round(o_.service.status_period_ms * 1000.0 /
+                                       static_cast<double>(o_.executive.period_us))));
   if (cycle_ % every == 1 || every == 1) publish_status(now_ns_);
 }
 

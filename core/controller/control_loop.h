@@ -80,8 +80,8 @@ class CloudSink {
   virtual ~CloudSink() = default;
   /// A cloud in the camera body frame (x forward) and the pose of the camera in the odometry
   /// frame at its time (3D: the base's odometry, the integrated height, pitch and roll).
-  virtual void publish(const drivers::rgbd::PointCloud& cloud, const Eigen::Isometry3f& odom_T_camera,
-                       std::int64_t stamp_ns) noexcept = 0;
+  virtual void publish(const drivers::rgbd::PointCloud& cloud,
+                       const Eigen::Isometry3f& odom_T_camera, std::int64_t stamp_ns) noexcept = 0;
 };
 
 /// Counters of the loop (read on the driving thread or after the run).

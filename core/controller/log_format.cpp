@@ -77,8 +77,8 @@ std::string format_log(const LogEvent& e, std::int64_t t0_ns) {
              std::string(drivers::hokuyo::to_string(as<drivers::hokuyo::HokuyoState>(e.a)));
       break;
     case LogKind::kCommand:
-      text = "command " + num(e.c) + ": " + service::to_string(as<service::CommandKind>(e.a)) + " " +
-             service::to_string(as<service::CommandResult>(e.b));
+      text = "command " + num(e.c) + ": " + service::to_string(as<service::CommandKind>(e.a)) +
+             " " + service::to_string(as<service::CommandResult>(e.b));
       break;
     case LogKind::kQueueFull: {
       static const char* names[] = {"?", "plan request", "scan", "cloud", "telemetry"};

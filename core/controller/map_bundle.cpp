@@ -29,7 +29,8 @@ Expected<MapBundle> load_map_bundle(const std::string& directory,
   b.directory = directory;
   if (!fs::is_directory(directory)) return fail(directory, "not a map directory");
   const std::string trav = (fs::path(directory) / traversable_name).string();
-  if (!fs::exists(trav)) return fail(trav, "missing (a map directory holds " + traversable_name + ")");
+  if (!fs::exists(trav))
+    return fail(trav, "missing (a map directory holds " + traversable_name + ")");
   auto t = maps::load_map(trav);
   if (!t) return Error{t.error()};
   b.traversable = std::move(*t);
@@ -74,8 +75,7 @@ Expected<void> save_ground(const GroundData& ground, const std::string& director
       << "# of kind (0 unknown, 1 floor, 2 ramp, 3 blocked), row-major from the origin cell.\n"
       << "data: ground.bin\n"
       << "width: " << g.width << "\nheight: " << g.height << "\nresolution: " << g.resolution_m
-      << "\norigin: [" << g.origin.x_m << ", " << g.origin.y_m << ", " << g.origin.yaw_rad
-      << "]\n";
+      << "\norigin: [" << g.origin.x_m << ", " << g.origin.y_m << ", " << g.origin.yaw_rad << "]\n";
   if (!out) return fail(yaml, "write failed");
   return {};
 }

@@ -25,12 +25,10 @@ namespace incline::core::controller {
 /// Per-cell ground for the costmap's slope test (owns the arrays GroundSurface views).
 struct GroundData {
   maps::GridGeometry geometry;
-  std::vector<float> height_m;      ///< NaN where unknown
-  std::vector<std::uint8_t> kind;   ///< maps::GroundKind
+  std::vector<float> height_m;     ///< NaN where unknown
+  std::vector<std::uint8_t> kind;  ///< maps::GroundKind
 
-  [[nodiscard]] maps::GroundSurface view() const noexcept {
-    return {geometry, height_m, kind};
-  }
+  [[nodiscard]] maps::GroundSurface view() const noexcept { return {geometry, height_m, kind}; }
   [[nodiscard]] bool empty() const noexcept { return height_m.empty(); }
 };
 

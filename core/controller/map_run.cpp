@@ -61,10 +61,9 @@ class QueueCloudSink final : public CloudSink {
 };
 
 Eigen::Isometry3f planar(const Pose2D& p) {
-  return Eigen::Isometry3f(Eigen::Translation3f(static_cast<float>(p.x_m),
-                                                static_cast<float>(p.y_m), 0.0F) *
-                           Eigen::AngleAxisf(static_cast<float>(p.yaw_rad),
-                                             Eigen::Vector3f::UnitZ()));
+  return Eigen::Isometry3f(
+      Eigen::Translation3f(static_cast<float>(p.x_m), static_cast<float>(p.y_m), 0.0F) *
+      Eigen::AngleAxisf(static_cast<float>(p.yaw_rad), Eigen::Vector3f::UnitZ()));
 }
 
 /// Interpolated pose from a time-ordered history (clamped at the ends).
@@ -102,8 +101,8 @@ Expected<void> write_trajectory(const std::string& path, const std::vector<std::
   std::FILE* f = std::fopen(path.c_str(), "w");
   if (f == nullptr) return Error{"cannot write '" + path + "'"};
   for (std::size_t i = 0; i < poses.size(); ++i) {
-    std::fprintf(f, "%.6f %.6f %.6f %.6f\n", static_cast<double>(stamps[i]) * kNsToS,
-                 poses[i].x_m, poses[i].y_m, poses[i].yaw_rad);
+    std::fprintf(f, "%.6f %.6f %.6f %.6f\n", static_cast<double>(stamps[i]) * kNsToS, poses[i].x_m,
+                 poses[i].y_m, poses[i].yaw_rad);
   }
   const bool ok = std::fclose(f) == 0;
   if (!ok) return Error{"cannot write '" + path + "'"};
@@ -132,7 +131,9 @@ Completion complete_map(maps::TraversableMap& tm, const std::vector<Pose2D>& bas
   const int w = geo.width;
   const int h = geo.height;
   const double res = geo.resolution_m;
-  auto idx = [&](int x, int y) { return static_cast<std::size_t>(y) * static_cast<std::size_t>(w) + static_cast<std::size_t>(x); };
+  auto idx = [&](int x, int y) {
+    return static_cast<std::size_t>(y) * static_cast<std::size_t>(w) + static_cast<std::size_t>(x);
+  };
   auto make_free = [&](int x, int y, float height) {
     grid.set(x, y, maps::cell::kFree);
     tm.reason[idx(x, y)] = maps::CellReason::kFree;
@@ -238,8 +239,8 @@ Expected<MapRunResult> run_mapping(const drivers::sim::Task& task, const std::st
   const int dec = std::max(1, o.cloud.decimation);
   maps::CloudQueueOptions cqo;
   cqo.slots = static_cast<std::uint32_t>(std::max(2, mc.frame_queue_capacity));
-  cqo.max_points = static_cast<std::uint32_t>(((info.width + dec - 1) / dec) *
-                                              ((info.height + dec - 1) / dec));
+  cqo.max_points =
+      static_cast<std::uint32_t>(((info.width + dec - 1) / dec) * ((info.height + dec - 1) / dec));
   maps::CloudQueue clouds(cqo);
   QueueCloudSink sink(clouds);
   loop.set_cloud_sink(&sink);
@@ -271,9 +272,9 @@ Expected<MapRunResult> run_mapping(const drivers::sim::Task& task, const std::st
   const Pose2D base_in_laser = inverse(lib);
 
   // The anchor: the map frame is where the operator put the robot, the route's start.
-  const Pose2D start{tour.route[0].x_m, tour.route[0].y_m,
-                     std::atan2(tour.route[1].y_m - tour.route[0].y_m,
-                                tour.route[1].x_m - tour.route[0].x_m)};
+  const Pose2D start{
+      tour.route[0].x_m, tour.route[0].y_m,
+      std::atan2(tour.route[1].y_m - tour.route[0].y_m, tour.route[1].x_m - tour.route[0].x_m)};
   bool anchored = false;
   Pose2D anchor;  // map ← odometry frame of the first scan
 
@@ -394,7 +395,8 @@ Expected<MapRunResult> run_mapping(const drivers::sim::Task& task, const std::st
         const Eigen::Isometry3f base_T_camera(
             Eigen::Translation3f(static_cast<float>(m.camera_x_m), static_cast<float>(m.camera_y_m),
                                  static_cast<float>(m.camera_z_m)) *
-            Eigen::AngleAxisf(static_cast<float>(m.camera_pitch_down_rad), Eigen::Vector3f::UnitY()));
+            Eigen::AngleAxisf(static_cast<float>(m.camera_pitch_down_rad),
+                              Eigen::Vector3f::UnitY()));
         sensor_in_map = p.isometry().cast<float>() * base_T_camera;
       } else {
         if (!anchored) {
@@ -410,7 +412,7 @@ Expected<MapRunResult> run_mapping(const drivers::sim::Task& task, const std::st
           Eigen::AngleAxisf(sensor_in_map.linear().transpose() * last_inserted.linear()).angle());
       const bool moved = moved_m >= opt.insert_min_translation_m ||
                          turned_rad >= opt.insert_min_rotation_rad ||
-          t_s - last_insert_s >= opt.insert_max_interval_s;
+                         t_s - last_insert_s >= opt.insert_max_interval_s;
       if (moved) {
         f->sensor_in_map = sensor_in_map;
         const auto t0 = std::chrono::steady_clock::now();
@@ -487,8 +489,8 @@ Expected<MapRunResult> run_mapping(const drivers::sim::Task& task, const std::st
   for (std::size_t i = 0; i < laser_poses.size(); ++i) {
     base_poses[i] = compose(laser_poses[i], base_in_laser);
   }
-  const Completion comp = complete_map(*tm, base_poses, opt.config.robot.footprint_radius_m,
-                                       opt.max_hole_cells);
+  const Completion comp =
+      complete_map(*tm, base_poses, opt.config.robot.footprint_radius_m, opt.max_hole_cells);
   if (auto r = maps::write_map_dir(*tm, out_dir); !r) return Error{r.error()};
 
   // AMCL's laser map from the SLAM poses, on the traversable map's grid alignment.

@@ -35,9 +35,8 @@ bool finished_state(navigator::MissionState s) noexcept {
 double percentile(std::vector<double> v, double q) {
   if (v.empty()) return 0.0;
   std::sort(v.begin(), v.end());
-  const auto k = static_cast<std::size_t>(
-      std::clamp(std::ceil(q * static_cast<double>(v.size())) - 1.0, 0.0,
-                 static_cast<double>(v.size() - 1)));
+  const auto k = static_cast<std::size_t>(std::clamp(
+      std::ceil(q * static_cast<double>(v.size())) - 1.0, 0.0, static_cast<double>(v.size() - 1)));
   return v[k];
 }
 
@@ -61,12 +60,13 @@ class Truth {
   [[nodiscard]] bool empty() const noexcept { return s_.empty(); }
   [[nodiscard]] Pose3D pose_at(std::int64_t t) const noexcept {
     const std::size_t i = index(t);
-    if (i == 0 || i >= s_.size()) return s_.empty() ? Pose3D{} : s_[std::min(i, s_.size() - 1)].pose;
+    if (i == 0 || i >= s_.size())
+      return s_.empty() ? Pose3D{} : s_[std::min(i, s_.size() - 1)].pose;
     const auto& a = s_[i - 1];
     const auto& b = s_[i];
-    const double f = b.t_ns > a.t_ns ? static_cast<double>(t - a.t_ns) /
-                                           static_cast<double>(b.t_ns - a.t_ns)
-                                     : 1.0;
+    const double f = b.t_ns > a.t_ns
+                         ? static_cast<double>(t - a.t_ns) / static_cast<double>(b.t_ns - a.t_ns)
+                         : 1.0;
     Pose3D p = a.pose;
     p.x_m += f * (b.pose.x_m - a.pose.x_m);
     p.y_m += f * (b.pose.y_m - a.pose.y_m);
@@ -88,8 +88,8 @@ class Truth {
  private:
   // First sample with t_ns > t.
   [[nodiscard]] std::size_t index(std::int64_t t) const noexcept {
-    const auto it = std::upper_bound(s_.begin(), s_.end(), t,
-                                     [](std::int64_t v, const TruthSample& x) { return v < x.t_ns; });
+    const auto it = std::upper_bound(
+        s_.begin(), s_.end(), t, [](std::int64_t v, const TruthSample& x) { return v < x.t_ns; });
     return static_cast<std::size_t>(it - s_.begin());
   }
   std::vector<TruthSample> s_;
@@ -238,8 +238,8 @@ Expected<NavRunResult> run_navigation(const drivers::sim::Task& task, const MapB
     }
   } else {
     if (auto r = sim.start_realtime(); !r) return Error{r.error()};
-    sim_start_ns = sim.evaluation().now_ns() -
-                   static_cast<std::int64_t>(sim.evaluation().elapsed_s() * 1e9);
+    sim_start_ns =
+        sim.evaluation().now_ns() - static_cast<std::int64_t>(sim.evaluation().elapsed_s() * 1e9);
     std::atomic<bool> stop_planner{false};
     std::thread planner([&] {
       rt::RtThreadOptions po;
@@ -356,7 +356,8 @@ Expected<NavRunResult> run_navigation(const drivers::sim::Task& task, const MapB
   }
   const std::int64_t mission_end = rec.goals.empty() ? run_end : rec.goals.back().t_ns;
   r.time_s = static_cast<double>((all_reached ? mission_end : run_end) - run_start) * kNsToS;
-  r.distance_m = truth.distance_at(all_reached ? mission_end : run_end) - truth.distance_at(run_start);
+  r.distance_m =
+      truth.distance_at(all_reached ? mission_end : run_end) - truth.distance_at(run_start);
   r.avg_speed_mps = r.time_s > 0 ? r.distance_m / r.time_s : 0.0;
 
   // Outcome: the navigator's, overridden by the simulator's safety record.
@@ -488,13 +489,12 @@ Expected<NavRunResult> run_navigation(const drivers::sim::Task& task, const MapB
                          {"telemetry_dropped", cnt.telemetry_dropped},
                          {"log_dropped", cnt.log_dropped}};
   const auto dev_stats = ev.devices();
-  res.json["devices"] = {
-      {"segway_decode_errors", loop.base().counters().decode_errors},
-      {"segway_commands_sent", loop.base().counters().commands_sent},
-      {"rmp_protocol_errors", dev_stats.rmp.protocol_errors},
-      {"hokuyo_scans", loop.laser().counters().scans},
-      {"hokuyo_bad_checksums", loop.laser().counters().bad_checksums},
-      {"hokuyo_garbage_lines", loop.laser().counters().garbage_lines}};
+  res.json["devices"] = {{"segway_decode_errors", loop.base().counters().decode_errors},
+                         {"segway_commands_sent", loop.base().counters().commands_sent},
+                         {"rmp_protocol_errors", dev_stats.rmp.protocol_errors},
+                         {"hokuyo_scans", loop.laser().counters().scans},
+                         {"hokuyo_bad_checksums", loop.laser().counters().bad_checksums},
+                         {"hokuyo_garbage_lines", loop.laser().counters().garbage_lines}};
   res.json["wall_s"] = res.wall_s;
   res.json["map"] = maps.directory;
   return res;

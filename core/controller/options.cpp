@@ -136,13 +136,13 @@ ControllerOptions controller_options(const service::Config& c, Mode mode) {
   ctl.min_speed_near_obstacles_mps = lp.near_obstacle_speed_mps;
   ctl.slow_clearance_m = std::max(lp.near_obstacle_distance_m, ctl.stop_clearance_m + 0.01);
   ctl.rotate_in_place_above_rad = lp.rotate_in_place_angle_rad;
-  ctl.rotate_in_place_until_rad = std::min(ctl.rotate_in_place_until_rad,
-                                           0.5 * lp.rotate_in_place_angle_rad);
+  ctl.rotate_in_place_until_rad =
+      std::min(ctl.rotate_in_place_until_rad, 0.5 * lp.rotate_in_place_angle_rad);
   // The controller stops inside this; the navigator checks the goal's own tolerance.
-  ctl.xy_goal_tolerance_m = std::min(ctl.xy_goal_tolerance_m,
-                                     0.6 * c.navigator.default_tolerance_xy_m);
-  ctl.yaw_goal_tolerance_rad = std::min(ctl.yaw_goal_tolerance_rad,
-                                        0.6 * c.navigator.default_tolerance_yaw_rad);
+  ctl.xy_goal_tolerance_m =
+      std::min(ctl.xy_goal_tolerance_m, 0.6 * c.navigator.default_tolerance_xy_m);
+  ctl.yaw_goal_tolerance_rad =
+      std::min(ctl.yaw_goal_tolerance_rad, 0.6 * c.navigator.default_tolerance_yaw_rad);
 
   o.navigator = service::navigator_options(c);
   o.default_goal = service::default_goal(c);

@@ -3,10 +3,11 @@
 // from the robot's configuration (config/incline.yaml, core/service/config.h). Not real-time
 // safe (start-up only).
 
-#include <Eigen/Core>
-#include <Eigen/Geometry>
 #include <chrono>
 #include <cstdint>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
 
 #include "core/common/pose2d.h"
 #include "core/controller/channels.h"

@@ -102,8 +102,8 @@ void PlanWorker::answer(const PlanRequestMsg& msg) {
   if (req.use_local_obstacles) {
     map_.set_overlay(std::span<const Point2D>(msg.obstacles.data(), msg.obstacle_count));
     overlay_set_ = msg.obstacle_count > 0;
-    overlay_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
-                     .count();
+    overlay_ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   } else if (overlay_set_) {
     map_.clear_overlay();
     overlay_set_ = false;

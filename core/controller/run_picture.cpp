@@ -1,12 +1,12 @@
 #include "core/controller/run_picture.h"
 
-#include <cairo.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
 #include <variant>
+
+#include <cairo.h>
 
 namespace incline::core::controller {
 namespace {
@@ -41,7 +41,9 @@ std::vector<Point2D> strip(const Point2D& a, const Point2D& b, double width) {
   const double len = std::hypot(dx, dy);
   const double nx = -dy / len * width / 2.0;
   const double ny = dx / len * width / 2.0;
-  return {{a.x_m + nx, a.y_m + ny}, {b.x_m + nx, b.y_m + ny}, {b.x_m - nx, b.y_m - ny},
+  return {{a.x_m + nx, a.y_m + ny},
+          {b.x_m + nx, b.y_m + ny},
+          {b.x_m - nx, b.y_m - ny},
           {a.x_m - nx, a.y_m - ny}};
 }
 
@@ -234,8 +236,8 @@ Expected<void> write_run_picture(const std::string& path, const drivers::sim::Ta
   const double ly = 2 * c.margin + c.height_m * c.px_per_m + 8;
   cairo_set_source_rgb(cr, 0, 0, 0);
   char buf[512];
-  std::snprintf(buf, sizeof buf, "%s (seed %llu): %s, %s — %.1f s, %.2f m, %.2f m/s", r.task.c_str(),
-                static_cast<unsigned long long>(r.seed),
+  std::snprintf(buf, sizeof buf, "%s (seed %llu): %s, %s — %.1f s, %.2f m, %.2f m/s",
+                r.task.c_str(), static_cast<unsigned long long>(r.seed),
                 service::report_success(r) ? "success" : "FAILED", service::to_string(r.outcome),
                 r.time_s, r.distance_m, r.avg_speed_mps);
   text(cr, c.margin, ly + 12, buf, 14);
@@ -246,7 +248,8 @@ Expected<void> write_run_picture(const std::string& path, const drivers::sim::Ta
                 r.planning.max_ms, static_cast<unsigned long long>(r.planning.replans),
                 static_cast<unsigned long long>(r.safety.collisions),
                 static_cast<unsigned long long>(r.safety.stair_entries),
-                100.0 * r.localization.rms_xy_m, r.localization.rms_yaw_rad * 180.0 / std::numbers::pi,
+                100.0 * r.localization.rms_xy_m,
+                r.localization.rms_yaw_rad * 180.0 / std::numbers::pi,
                 static_cast<unsigned long long>(r.rt.deadline_misses));
   text(cr, c.margin, ly + 32, buf, 11);
   struct Key {

@@ -1,9 +1,5 @@
 #include "core/controller/service_run.h"
 
-#include <sys/resource.h>
-#include <sys/syscall.h>
-#include <unistd.h>
-
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -11,6 +7,10 @@
 #include <memory>
 #include <string>
 #include <thread>
+
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
 
 #include "core/controller/control_loop.h"
 #include "core/controller/log_format.h"
@@ -31,7 +31,6 @@
 
 namespace incline::core::controller {
 namespace {
-
 
 /// The devices the service drives, whichever mode provides them.
 struct DeviceSet {
@@ -60,8 +59,8 @@ Expected<DeviceSet> open_devices(const service::Config& c, std::FILE* log) {
     return d;
   }
   const auto& dev = c.devices;
-  auto can = drivers::can::SocketCanBus::open(dev.can.interface,
-                                              drivers::segway::rmp_socketcan_options());
+  auto can =
+      drivers::can::SocketCanBus::open(dev.can.interface, drivers::segway::rmp_socketcan_options());
   if (!can) return Error{"Segway base: " + can.error()};
   d.can = std::move(*can);
   if (dev.hokuyo.connection == service::HokuyoConnection::kSerial) {
@@ -166,8 +165,8 @@ int run_service(const service::Config& c, const ServiceRunOptions& so) {
   }
   loop.set_initial_pose(ip);
 
-  auto server = service::ControlServer::open(service::control_server_options(c), ch.commands,
-                                             ch.status);
+  auto server =
+      service::ControlServer::open(service::control_server_options(c), ch.commands, ch.status);
   if (!server) {
     std::fprintf(log, "incline run: control socket: %s\n", server.error().c_str());
     return 1;

@@ -113,15 +113,20 @@ void BM_TaskSeeds(benchmark::State& state, const std::string& name) {
 }
 
 BENCHMARK_CAPTURE(BM_TaskSeeds, task1_ground, std::string("task1_ground"))
-    ->Iterations(1)->Unit(benchmark::kSecond);
+    ->Iterations(1)
+    ->Unit(benchmark::kSecond);
 BENCHMARK_CAPTURE(BM_TaskSeeds, task2_platform, std::string("task2_platform"))
-    ->Iterations(1)->Unit(benchmark::kSecond);
+    ->Iterations(1)
+    ->Unit(benchmark::kSecond);
 BENCHMARK_CAPTURE(BM_TaskSeeds, task3_far_platform, std::string("task3_far_platform"))
-    ->Iterations(1)->Unit(benchmark::kSecond);
+    ->Iterations(1)
+    ->Unit(benchmark::kSecond);
 BENCHMARK_CAPTURE(BM_TaskSeeds, task4_stairs, std::string("task4_stairs"))
-    ->Iterations(1)->Unit(benchmark::kSecond);
+    ->Iterations(1)
+    ->Unit(benchmark::kSecond);
 BENCHMARK_CAPTURE(BM_TaskSeeds, task5_person, std::string("task5_person"))
-    ->Iterations(1)->Unit(benchmark::kSecond);
+    ->Iterations(1)
+    ->Unit(benchmark::kSecond);
 
 }  // namespace
 

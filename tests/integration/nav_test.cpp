@@ -105,7 +105,8 @@ TEST(Navigation, Task5ReplansAroundThePerson) {
   EXPECT_TRUE(service::report_success(r.report)) << r.json.dump(2);
   EXPECT_GE(r.report.planning.replans, 1u);
   bool with_obstacles = false;
-  for (const auto& p : r.plans) with_obstacles = with_obstacles || (p.replan && p.obstacle_points > 0);
+  for (const auto& p : r.plans)
+    with_obstacles = with_obstacles || (p.replan && p.obstacle_points > 0);
   EXPECT_TRUE(with_obstacles) << "no replan carried the costmap's obstacles";
 }
 

@@ -2,14 +2,6 @@
 // NOTIFY_SOCKET; READY=1, a goal through the control socket, reached, SIGTERM, a clean exit.
 // And hardware mode on a machine without CAN: a clear error and a non-zero exit, no motion.
 
-#include <fcntl.h>
-#include <poll.h>
-#include <signal.h>
-#include <sys/socket.h>
-#include <sys/un.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <chrono>
 #include <cstring>
 #include <filesystem>
@@ -19,8 +11,15 @@
 #include <thread>
 #include <vector>
 
+#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <poll.h>
+#include <signal.h>
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include "core/controller/map_bundle.h"
 #include "drivers/sim/world.h"
@@ -148,7 +147,8 @@ TEST(Service, LoopbackStartsReadyTakesAGoalReachesItAndStopsOnSigterm) {
         << "threads: {lock_memory: false}\n"
         << "maps: {directory: " << (dir / "maps").string() << "}\n"
         << "service: {socket_path: " << sock.string() << "}\n"
-        << "loopback: {world: " << kSource << "/config/worlds/cafe.yaml, seed: 2, start: [1.0, 1.0, 0.0]}\n";
+        << "loopback: {world: " << kSource
+        << "/config/worlds/cafe.yaml, seed: 2, start: [1.0, 1.0, 0.0]}\n";
   }
   NotifySocket notify(dir / "notify.sock");
   const fs::path log = dir / "service.log";
@@ -222,8 +222,8 @@ TEST(Service, HardwareModeWithoutCanExitsWithAClearMessage) {
         << "service: {socket_path: " << (dir / "control.sock").string() << "}\n";
   }
   const fs::path log = dir / "service.log";
-  const pid_t pid = spawn({INCLINE_BINARY, "run", "--config", (dir / "incline.yaml").string()},
-                          {}, log);
+  const pid_t pid =
+      spawn({INCLINE_BINARY, "run", "--config", (dir / "incline.yaml").string()}, {}, log);
   const int status = wait_for(pid, 20.0);
   ASSERT_NE(status, -1) << slurp(log);
   ASSERT_TRUE(WIFEXITED(status));
