@@ -208,6 +208,39 @@ Completion complete_map(maps::TraversableMap& tm, const std::vector<Pose2D>& bas
 struct CloudMeta {
   Eigen::Isometry3f odom_T_camera = Eigen::Isometry3f::Identity();
   int scan_index = -1;  ///< the newest SLAM scan when the cloud arrived
+  Eigen::Isometry3f truth_camera = Eigen::Isometry3f::Identity();  ///< evaluation only
+};
+
+/// Largest error of camera placements against the simulator's truth (evaluation): height,
+/// pitch (the camera axis' elevation), heading and horizontal position.
+struct CameraPoseError {
+  double max_dz_m = 0.0;
+  double max_dpitch_rad = 0.0;
+  double max_dyaw_rad = 0.0;
+  double max_dxy_m = 0.0;
+  std::uint64_t count = 0;
+
+  void add(const Eigen::Isometry3f& est, const Eigen::Isometry3f& truth) {
+    const auto pitch = [](const Eigen::Isometry3f& t) {
+      return static_cast<double>(std::asin(std::clamp(-t.linear()(2, 0), -1.0F, 1.0F)));
+    };
+    const auto yaw = [](const Eigen::Isometry3f& t) {
+      return static_cast<double>(std::atan2(t.linear()(1, 0), t.linear()(0, 0)));
+    };
+    const Eigen::Vector3f d = est.translation() - truth.translation();
+    max_dz_m = std::max(max_dz_m, static_cast<double>(std::abs(d.z())));
+    max_dxy_m = std::max(max_dxy_m, static_cast<double>(d.head<2>().norm()));
+    max_dpitch_rad = std::max(max_dpitch_rad, std::abs(pitch(est) - pitch(truth)));
+    max_dyaw_rad = std::max(max_dyaw_rad, std::abs(angle_diff(yaw(est), yaw(truth))));
+    ++count;
+  }
+  [[nodiscard]] json to_json() const {
+    return {{"frames", count},
+            {"max_dz_m", max_dz_m},
+            {"max_dpitch_rad", max_dpitch_rad},
+            {"max_dyaw_rad", max_dyaw_rad},
+            {"max_dxy_m", max_dxy_m}};
+  }
 };
 
 }  // namespace
@@ -305,6 +338,7 @@ Expected<MapRunResult> run_mapping(const drivers::sim::Task& task, const std::st
   std::uint64_t skipped = 0;
   std::uint64_t pitch_skipped = 0;
   float last_cam_pitch = 0.0F;
+  CameraPoseError cam_err;  // online SLAM placement against the truth, per cloud
   double last_frame_s = -1.0;
   Eigen::Isometry3f last_inserted = Eigen::Isometry3f::Identity();
   double last_insert_s = -1e9;
@@ -383,9 +417,9 @@ Expected<MapRunResult> run_mapping(const drivers::sim::Task& task, const std::st
         clouds.release(f);
         continue;
       }
-      Eigen::Isometry3f sensor_in_map;
-      if (opt.true_poses) {
-        // The truth at the frame's time, with the camera's mount.
+      // The truth at the frame's time, with the camera's mount: the --true-poses placement, and
+      // the reference the SLAM placement is measured against.
+      const Eigen::Isometry3f truth_camera = [&] {
         drivers::sim::Pose3D p = tp.pose;
         const Pose2D pl = pose_at(truth, t_ns, [](const auto& e) { return e.second.planar(); });
         p.x_m = pl.x_m;
@@ -397,14 +431,20 @@ Expected<MapRunResult> run_mapping(const drivers::sim::Task& task, const std::st
                                  static_cast<float>(m.camera_z_m)) *
             Eigen::AngleAxisf(static_cast<float>(m.camera_pitch_down_rad),
                               Eigen::Vector3f::UnitY()));
-        sensor_in_map = p.isometry().cast<float>() * base_T_camera;
+        return Eigen::Isometry3f(p.isometry().cast<float>() * base_T_camera);
+      }();
+      Eigen::Isometry3f sensor_in_map;
+      if (opt.true_poses) {
+        sensor_in_map = truth_camera;
       } else {
         if (!anchored) {
           clouds.release(f);  // no SLAM pose yet to place it with
           continue;
         }
-        meta[f->sequence] = {f->sensor_in_map, static_cast<int>(scan_odom.size()) - 1};
+        meta[f->sequence] = {f->sensor_in_map, static_cast<int>(scan_odom.size()) - 1,
+                             truth_camera};
         sensor_in_map = correction() * f->sensor_in_map;
+        cam_err.add(sensor_in_map, truth_camera);
       }
       const double moved_m =
           static_cast<double>((sensor_in_map.translation() - last_inserted.translation()).norm());
@@ -451,6 +491,7 @@ Expected<MapRunResult> run_mapping(const drivers::sim::Task& task, const std::st
     laser_poses[i] = compose(anchor, slam.scan_pose(static_cast<int>(i)));
   }
   std::size_t rebuilt = 0;
+  CameraPoseError kf_err;  // keyframes at the final SLAM poses against the truth
   if (!opt.true_poses) {
     const auto t0 = std::chrono::steady_clock::now();
     rebuilt = mapper.rebuild([&](const maps::Keyframe& k) -> std::optional<Eigen::Isometry3f> {
@@ -458,7 +499,10 @@ Expected<MapRunResult> run_mapping(const drivers::sim::Task& task, const std::st
       if (it == meta.end() || it->second.scan_index < 0) return std::nullopt;
       const auto i = static_cast<std::size_t>(it->second.scan_index);
       const Pose2D base = compose(laser_poses[i], base_in_laser);
-      return planar(compose(base, inverse(scan_odom[i]))) * it->second.odom_T_camera;
+      const Eigen::Isometry3f corrected =
+          planar(compose(base, inverse(scan_odom[i]))) * it->second.odom_T_camera;
+      kf_err.add(corrected, it->second.truth_camera);
+      return corrected;
     });
     octree_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }
@@ -551,6 +595,8 @@ Expected<MapRunResult> run_mapping(const drivers::sim::Task& task, const std::st
         {"frames_skipped_pitching", pitch_skipped},
         {"frames_dropped", clouds.dropped()},
         {"keyframes_rebuilt", rebuilt},
+        {"camera_pose_error_online", cam_err.to_json()},
+        {"camera_pose_error_keyframes", kf_err.to_json()},
         {"cpu_s", octree_s}}},
       {"traversable",
        {{"ms", traverse_ms},
