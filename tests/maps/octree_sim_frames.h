@@ -66,7 +66,7 @@ class SimRenderer {
  public:
   explicit SimRenderer(const drivers::sim::World& world,
                        const drivers::sim::DepthCameraOptions& camera = {})
-      : world_(world), caster_(world), model_(camera), terrain_(world, {}) {}
+      : caster_(world), model_(camera), terrain_(world, {}) {}
 
   [[nodiscard]] SimFrame render(const RoutePose& p, std::uint64_t seed) const {
     const auto contact = terrain_.contact({p.x, p.y, p.yaw});
@@ -92,7 +92,6 @@ class SimRenderer {
   }
 
  private:
-  const drivers::sim::World& world_;
   drivers::sim::RayCaster caster_;
   drivers::sim::DepthModel model_;
   drivers::sim::Terrain terrain_;

@@ -224,7 +224,8 @@ TEST(OctreeMap, GrazingMarginBothSides) {
     const std::vector<CloudPoint> one = {{end.x(), end.y(), end.z()}};
     m.insert(one, o);
     const Eigen::Vector3f q = o + (len - static_cast<float>(back_m)) * dir;
-    const auto* n = m.tree().search(q.x(), q.y(), q.z());
+    const auto* n = m.tree().search(static_cast<double>(q.x()), static_cast<double>(q.y()),
+                                    static_cast<double>(q.z()));
     return n != nullptr && !m.tree().isNodeOccupied(n);
   };
   // 5°: 0.57 m protected; cleared beyond.
