@@ -218,7 +218,6 @@ class ControlLoop {
   bool deadline_missed_ = false;
   std::uint64_t status_seq_ = 0;
   std::uint64_t cycle_ = 0;
-  std::uint64_t joystick_seq_ = 0;
   JoystickMsg joystick_;
 
   // Change detection for log events.

@@ -308,7 +308,7 @@ Expected<NavRunResult> run_navigation(const drivers::sim::Task& task, const MapB
     s.tracking = tracking_state(t.nav_state);
     s.stopped_by_safety = t.safety_state != safety::SafetyState::kRunning;
     s.local_status = t.local_status;
-    s.clearance_m = t.clearance_m;
+    s.clearance_m = static_cast<double>(t.clearance_m);
     if (s.tracking && !truth.empty()) {
       const double exy = std::hypot(t.estimate.x_m - s.truth.x_m, t.estimate.y_m - s.truth.y_m);
       const double eyaw = angle_diff(t.estimate.yaw_rad, s.truth.yaw_rad);
