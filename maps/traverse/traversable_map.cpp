@@ -268,7 +268,9 @@ Ground analyse_columns(const VoxelColumns& cols, const TraverseOptions& o) {
         }
       }
     }
-    if (20 * count(nb) >= mode && 2 * touching >= count(nb)) {
+    // count(nb) > 0: no second row (an empty or groundless tree) means nothing to merge, and
+    // nb may then be -1.
+    if (count(nb) > 0 && 20 * count(nb) >= mode && 2 * touching >= count(nb)) {
       const int lower = std::min(nb, g.base_row);
       const int upper = std::max(nb, g.base_row);
       for (std::size_t i = 0; i < n; ++i) {
@@ -884,7 +886,11 @@ struct Classifier {
         for (std::size_t i : members) region[i] = id;
         // Extend from the region's cells along the fall line.
         for (int dir = -1; dir <= (is_steep ? 1 : -1); dir += 2) {
-          for (std::size_t i : members) {
+          // By index over the cells present when this direction starts: the loop appends to
+          // `members`, which would invalidate a range-for's iterators.
+          const std::size_t n_from = members.size();
+          for (std::size_t k = 0; k < n_from; ++k) {
+            const std::size_t i = members[k];
             int x = 0;
             int y = 0;
             cell_xy(i, x, y);
