@@ -16,11 +16,11 @@
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
-#include <sys/wait.h>
 
 #include "core/localization/rng.h"
 #include "maps/grid/map_io.h"
 
+#include "tests/common/cli_run.h"
 #include "tests/core/localization_test_util.h"
 
 namespace incline::core {
@@ -28,11 +28,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct CliRun {
-  int exit_code = -1;
-  std::string out;
-  std::string err;
-};
+using incline::testing::CliRun;
+using incline::testing::slurp;
 
 // The drive: east along y = 1 m, north along x = 5.5 m, west along y = 4.5 m, 5 cm a scan,
 // turning in place at the corners.
@@ -93,23 +90,8 @@ class LocalizeCliTest : public ::testing::Test {
   void TearDown() override { fs::remove_all(dir_); }
 
   std::string path(const std::string& name) const { return (dir_ / name).string(); }
-  static std::string slurp(const std::string& p) {
-    std::ifstream in(p);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
-  }
   CliRun run(const std::string& args) const {
-    const std::string out = path("stdout.txt");
-    const std::string err = path("stderr.txt");
-    const std::string cmd =
-        std::string(INCLINE_BINARY) + " localize " + args + " >" + out + " 2>" + err;
-    const int status = std::system(cmd.c_str());
-    CliRun r;
-    r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = slurp(out);
-    r.err = slurp(err);
-    return r;
+    return incline::testing::run_cli(std::string(INCLINE_BINARY) + " localize " + args, dir_);
   }
   std::string base_args() const {
     return path("drive.log") + " --map " + path("room.yaml") + " --out " + path("traj.txt");

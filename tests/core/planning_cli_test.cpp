@@ -9,20 +9,18 @@
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
-#include <sys/wait.h>
 
 #include "maps/grid/map_io.h"
+
+#include "tests/common/cli_run.h"
 
 namespace incline::core::planning {
 namespace {
 
 namespace fs = std::filesystem;
 
-struct CliRun {
-  int exit_code = -1;
-  std::string out;
-  std::string err;
-};
+using incline::testing::CliRun;
+using incline::testing::slurp;
 
 class PlanCliTest : public ::testing::Test {
  protected:
@@ -45,23 +43,8 @@ class PlanCliTest : public ::testing::Test {
   void TearDown() override { fs::remove_all(dir_); }
 
   std::string path(const std::string& name) const { return (dir_ / name).string(); }
-  static std::string slurp(const std::string& p) {
-    std::ifstream in(p);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
-  }
   CliRun run(const std::string& args) const {
-    const std::string out = path("stdout.txt");
-    const std::string err = path("stderr.txt");
-    const std::string cmd =
-        std::string(INCLINE_BINARY) + " plan " + args + " >" + out + " 2>" + err;
-    const int status = std::system(cmd.c_str());
-    CliRun r;
-    r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = slurp(out);
-    r.err = slurp(err);
-    return r;
+    return incline::testing::run_cli(std::string(INCLINE_BINARY) + " plan " + args, dir_);
   }
 
   fs::path dir_;

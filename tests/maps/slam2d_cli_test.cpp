@@ -13,21 +13,19 @@
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
-#include <sys/wait.h>
 
 #include "maps/carmen/carmen_log.h"
 #include "maps/grid/map_io.h"
+
+#include "tests/common/cli_run.h"
 
 namespace incline::maps {
 namespace {
 
 namespace fs = std::filesystem;
 
-struct CliRun {
-  int exit_code = -1;
-  std::string out;
-  std::string err;
-};
+using incline::testing::CliRun;
+using incline::testing::slurp;
 
 class SlamCliTest : public ::testing::Test {
  protected:
@@ -44,23 +42,8 @@ class SlamCliTest : public ::testing::Test {
     std::ofstream(path(name)) << text;
     return path(name);
   }
-  static std::string slurp(const std::string& p) {
-    std::ifstream in(p);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
-  }
   CliRun run(const std::string& args) const {
-    const std::string out = path("stdout.txt");
-    const std::string err = path("stderr.txt");
-    const std::string cmd =
-        std::string(INCLINE_BINARY) + " slam " + args + " >" + out + " 2>" + err;
-    const int status = std::system(cmd.c_str());
-    CliRun r;
-    r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = slurp(out);
-    r.err = slurp(err);
-    return r;
+    return incline::testing::run_cli(std::string(INCLINE_BINARY) + " slam " + args, dir_);
   }
   // A log of a robot standing in a square room 4 m wide, turning on the spot.
   std::string room_log(int scans, const std::string& extra_lines = "") const {

@@ -12,21 +12,19 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 #include <octomap/OcTree.h>
-#include <sys/wait.h>
 
 #include "maps/grid/map_io.h"
 #include "maps/octree/octree_map.h"
+
+#include "tests/common/cli_run.h"
 
 namespace incline::maps {
 namespace {
 
 namespace fs = std::filesystem;
 
-struct CliRun {
-  int exit_code = -1;
-  std::string out;
-  std::string err;
-};
+using incline::testing::CliRun;
+using incline::testing::slurp;
 
 class TraverseCliTest : public ::testing::Test {
  protected:
@@ -40,24 +38,11 @@ class TraverseCliTest : public ::testing::Test {
   void TearDown() override { fs::remove_all(dir_); }
 
   [[nodiscard]] std::string path(const std::string& name) const { return (dir_ / name).string(); }
-  static std::string slurp(const std::string& p) {
-    std::ifstream in(p, std::ios::binary);
-    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-  }
   void write(const std::string& p, const std::string& bytes) const {
     std::ofstream(p, std::ios::binary) << bytes;
   }
   [[nodiscard]] CliRun run(const std::string& args) const {
-    const std::string out = path("stdout.txt");
-    const std::string err = path("stderr.txt");
-    const std::string cmd =
-        std::string(INCLINE_BINARY) + " traverse " + args + " >" + out + " 2>" + err;
-    const int status = std::system(cmd.c_str());
-    CliRun r;
-    r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = slurp(out);
-    r.err = slurp(err);
-    return r;
+    return incline::testing::run_cli(std::string(INCLINE_BINARY) + " traverse " + args, dir_);
   }
   // A 4 m x 3 m floor (occupied voxel row, free air above) with a 0.4 m box on it.
   [[nodiscard]] std::string floor_octree() const {
