@@ -20,6 +20,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <utility>
 
 namespace incline::rt {
 
@@ -78,5 +79,17 @@ class AllocScope {
  private:
   AllocCounter* previous_;
 };
+
+/// Runs `f` on the calling thread and returns how many heap allocations it made (counted only
+/// when the hook is linked: AllocCounter::hook_installed()). Real-time safe if `f` is.
+template <class F>
+std::uint64_t allocations_in(F&& f) {
+  AllocCounter counter;
+  {
+    AllocScope scope(counter);
+    std::forward<F>(f)();
+  }
+  return counter.allocations();
+}
 
 }  // namespace incline::rt

@@ -18,15 +18,7 @@
 namespace incline::core {
 namespace {
 
-template <class F>
-std::uint64_t allocations_in(F&& f) {
-  rt::AllocCounter counter;
-  {
-    rt::AllocScope scope(counter);
-    f();
-  }
-  return counter.allocations();
-}
+using rt::allocations_in;
 
 TEST(LocalPlannerRealTime, PlanningAndControlDoNotAllocate) {
   ASSERT_TRUE(rt::AllocCounter::hook_installed());

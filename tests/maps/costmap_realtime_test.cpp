@@ -14,15 +14,7 @@
 namespace incline::maps {
 namespace {
 
-template <class F>
-std::uint64_t allocations_in(F&& f) {
-  rt::AllocCounter counter;
-  {
-    rt::AllocScope scope(counter);
-    f();
-  }
-  return counter.allocations();
-}
+using rt::allocations_in;
 
 TEST(CostmapRealTime, UpdatesDoNotAllocate) {
   ASSERT_TRUE(rt::AllocCounter::hook_installed());
