@@ -336,10 +336,7 @@ Expected<MapRunResult> run_mapping(const drivers::sim::Task& task, const std::st
   bool have_yaw = false;
   std::uint64_t inserted = 0;
   std::uint64_t skipped = 0;
-  std::uint64_t pitch_skipped = 0;
-  float last_cam_pitch = 0.0F;
   CameraPoseError cam_err;  // online SLAM placement against the truth, per cloud
-  double last_frame_s = -1.0;
   Eigen::Isometry3f last_inserted = Eigen::Isometry3f::Identity();
   double last_insert_s = -1e9;
   bool finished = false;
@@ -402,21 +399,6 @@ Expected<MapRunResult> run_mapping(const drivers::sim::Task& task, const std::st
     while (maps::CloudFrame* f = clouds.try_pop()) {
       const double t_s = f->stamp_s;
       const std::int64_t t_ns = static_cast<std::int64_t>(std::llround(t_s * 1e9));
-      // The camera's pitch from the base's tilt sensor lags when the base rolls onto or off a
-      // slope; a cloud taken while the pitch changes fast is placed tilted (5° at 3 m is a
-      // 0.26 m step in the floor), so it is left out.
-      const float cam_pitch = std::asin(std::clamp(-f->sensor_in_map.linear()(2, 0), -1.0F, 1.0F));
-      const double pitch_rate =
-          last_frame_s > 0.0 && t_s > last_frame_s
-              ? std::abs(static_cast<double>(cam_pitch - last_cam_pitch)) / (t_s - last_frame_s)
-              : 0.0;
-      last_cam_pitch = cam_pitch;
-      last_frame_s = t_s;
-      if (!opt.true_poses && pitch_rate > opt.max_pitch_rate_radps) {
-        ++pitch_skipped;
-        clouds.release(f);
-        continue;
-      }
       // The truth at the frame's time, with the camera's mount: the --true-poses placement, and
       // the reference the SLAM placement is measured against.
       const Eigen::Isometry3f truth_camera = [&] {
@@ -556,6 +538,15 @@ Expected<MapRunResult> run_mapping(const drivers::sim::Task& task, const std::st
   if (auto r = write_trajectory((dir / "trajectory.txt").string(), scan_stamps, laser_poses); !r) {
     return Error{r.error()};
   }
+  {
+    // Loopback evaluation: the simulator's true laser pose at every scan, beside SLAM's.
+    std::vector<Pose2D> true_laser(scan_truth.size());
+    for (std::size_t i = 0; i < scan_truth.size(); ++i) true_laser[i] = compose(scan_truth[i], lib);
+    if (auto r = write_trajectory((dir / "trajectory_truth.txt").string(), scan_stamps, true_laser);
+        !r) {
+      return Error{r.error()};
+    }
+  }
 
   // The SLAM's error against the truth (base poses, in the anchored frame: no alignment).
   double se = 0.0;
@@ -592,7 +583,6 @@ Expected<MapRunResult> run_mapping(const drivers::sim::Task& task, const std::st
       {"octree",
        {{"frames_inserted", inserted},
         {"frames_skipped", skipped},
-        {"frames_skipped_pitching", pitch_skipped},
         {"frames_dropped", clouds.dropped()},
         {"keyframes_rebuilt", rebuilt},
         {"camera_pose_error_online", cam_err.to_json()},

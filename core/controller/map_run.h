@@ -37,9 +37,6 @@ struct MapRunOptions {
   double insert_min_translation_m = 0.10;
   double insert_min_rotation_rad = 0.10;
   double insert_max_interval_s = 1.0;
-  /// Clouds taken while the camera's pitch changes faster than this are not inserted (SLAM
-  /// poses only: the tilt sensor lags the base rolling onto or off a ramp).
-  double max_pitch_rate_radps = 0.05;
   /// Before the route, the robot turns this much on the spot at the start (0: not at all).
   double spin_at_start_rad = 2.0 * 3.141592653589793;
   double spin_rate_radps = 0.5;
