@@ -1,8 +1,11 @@
 // `incline profile`: latency profiling of the control loop running for real: the executive
-// on CLOCK_MONOTONIC, on a SCHED_FIFO thread pinned to one CPU, with a synthetic per-stage
-// workload shaped like the real control cycle, optionally with a background load on the
-// other CPU. Prints per-stage and wake-up latency percentiles and deadline misses (a table on
-// stderr; with --json the report's "rt" object on stdout).
+// on CLOCK_MONOTONIC, on a SCHED_FIFO thread pinned to one CPU. With --load none or cpu it runs
+// a synthetic per-stage workload shaped like the real control cycle (cpu: a busy thread on the
+// other CPU); with --load mapping it runs the real control stages in mapping mode against the
+// loopback café while the map/plan thread does the real mapping work (2D SLAM, OctoMap
+// insertion, the traversable map; core/controller/mapping_profile.h). Prints per-stage and
+// wake-up latency percentiles and deadline misses (a table on stderr; with --json the
+// report's "rt" object on stdout).
 
 #include <algorithm>
 #include <atomic>
@@ -19,6 +22,9 @@
 
 #include "core/app/cli_util.h"
 #include "core/app/command.h"
+#include "core/controller/mapping_profile.h"
+#include "core/service/config.h"
+#include "drivers/sim/task.h"
 #include "rt/alloc_guard.h"
 #include "rt/clock.h"
 #include "rt/executive.h"
@@ -38,11 +44,13 @@ struct ProfileArgs {
   int cpu = -1;  // -1: the last CPU
   double work_scale = 1.0;
   bool json = false;
+  std::string tour = "config/tasks/mapping_tour.yaml";  // --load mapping
+  std::string config;                                   // --load mapping; empty: defaults
 };
 
-// ---- Background loads (--load). Each runs off the control CPU until stopped. ----------------
-// To add one (issue 9: "mapping", OctoMap insertion on the map thread), write a class
-// deriving from BackgroundLoad and add a line to kLoads.
+// ---- Background loads (--load) for the synthetic stages. Each runs off the control CPU until
+// stopped. To add one, write a class deriving from BackgroundLoad and add a line to kLoads.
+// ("mapping" is not one of them: it runs the real control stages; see run_mapping().)
 
 struct LoadContext {
   int control_cpu = -1;  // the CPU the control loop is pinned to (-1: none)
@@ -113,8 +121,10 @@ const LoadKind kLoads[] = {
      }},
 };
 
+constexpr const char* kMappingLoad = "mapping";
+
 std::string load_names() {
-  std::string out;
+  std::string out = kMappingLoad;
   for (const auto& l : kLoads) {
     if (!out.empty()) out += ", ";
     out += l.name;
@@ -166,6 +176,78 @@ void print_table(const ProfileArgs& a, const rt::Executive& exec, const rt::RtSe
   }
 }
 
+void print_mapping(const controller::MappingProfileResult& m) {
+  (void)std::fprintf(
+      stderr,
+      "  mapper (other CPU): %llu scans into SLAM (%d nodes, %.2f s CPU), %llu clouds into the "
+      "octree (%llu skipped, %llu dropped, %.2f s CPU), %d traversable maps (%.2f s CPU, max "
+      "%.1f ms); tour %.1f m%s; scans dropped %llu\n",
+      static_cast<unsigned long long>(m.scans), m.slam_nodes, m.slam_cpu_s,
+      static_cast<unsigned long long>(m.clouds_inserted),
+      static_cast<unsigned long long>(m.clouds_skipped),
+      static_cast<unsigned long long>(m.clouds_dropped), m.octree_cpu_s, m.traverse_builds,
+      m.traverse_cpu_s, m.traverse_max_ms, m.tour_distance_m, m.tour_finished ? " (finished)" : "",
+      static_cast<unsigned long long>(m.scans_dropped));
+}
+
+nlohmann::json setup_json(const ProfileArgs& a, const rt::RtSetupResult& setup) {
+  return {{"fifo_priority", a.priority},
+          {"fifo_granted", setup.fifo_granted},
+          {"cpu", a.cpu},
+          {"affinity_granted", setup.affinity_granted},
+          {"mlockall", setup.memory_locked}};
+}
+
+// The real control stages in mapping mode while the map/plan thread maps (see the file comment).
+int run_mapping(const ProfileArgs& a, const LoadContext& ctx) {
+  controller::MappingProfileOptions mo;
+  if (!a.config.empty()) {
+    auto c = service::load_config(a.config);
+    if (!c) throw InputError(c.error());
+    mo.config = c->config;
+  }
+  auto tour = drivers::sim::load_task(a.tour);
+  if (!tour) throw InputError(tour.error());
+  if (!tour->mapping) throw InputError(a.tour + ": the task has no mapping section");
+  mo.seconds = a.seconds;
+  mo.period_us = a.period_us;
+  mo.fifo_priority = a.priority;
+  mo.control_cpu = ctx.control_cpu;
+  mo.map_cpu = ctx.other_cpu;
+  Progress progress("profile", 1.0);
+  mo.progress = [&](double f) { progress.update(f); };
+  nlohmann::json j;
+  auto r = controller::run_mapping_profile(
+      *tour, mo, [&](const rt::Executive& exec, const controller::MappingProfileResult& m) {
+        progress.finish();
+        print_table(a, exec, m.setup, m.elapsed_s);
+        print_mapping(m);
+        if (a.json) {
+          j = rt::rt_report_json(exec);
+          j["seconds"] = a.seconds;
+          j["load"] = a.load;
+          j["stages_kind"] = "real";
+          j["rt_setup"] = setup_json(a, m.setup);
+          j["mapper"] = {{"scans", m.scans},
+                         {"slam_nodes", m.slam_nodes},
+                         {"slam_cpu_s", m.slam_cpu_s},
+                         {"clouds_inserted", m.clouds_inserted},
+                         {"clouds_skipped", m.clouds_skipped},
+                         {"clouds_dropped", m.clouds_dropped},
+                         {"octree_cpu_s", m.octree_cpu_s},
+                         {"traverse_builds", m.traverse_builds},
+                         {"traverse_cpu_s", m.traverse_cpu_s},
+                         {"traverse_max_ms", m.traverse_max_ms},
+                         {"scans_dropped", m.scans_dropped},
+                         {"tour_distance_m", m.tour_distance_m},
+                         {"tour_finished", m.tour_finished}};
+        }
+      });
+  if (!r) throw std::runtime_error(r.error());
+  if (a.json) std::cout << j.dump() << '\n';
+  return kExitOk;
+}
+
 int run_profile(const ProfileArgs& args_in) {
   ProfileArgs a = args_in;
   if (!(a.seconds > 0.0) || a.seconds > 3600.0) {
@@ -185,7 +267,7 @@ int run_profile(const ProfileArgs& args_in) {
   for (const auto& l : kLoads) {
     if (a.load == l.name) kind = &l;
   }
-  if (kind == nullptr) {
+  if (kind == nullptr && a.load != kMappingLoad) {
     throw InputError("--load " + a.load + ": unknown load; choose one of: " + load_names());
   }
   const int ncpu = static_cast<int>(std::max(1L, sysconf(_SC_NPROCESSORS_ONLN)));
@@ -197,6 +279,7 @@ int run_profile(const ProfileArgs& args_in) {
   LoadContext ctx;
   ctx.control_cpu = a.cpu;
   ctx.other_cpu = ncpu > 1 ? (a.cpu == 0 ? 1 : 0) : -1;
+  if (kind == nullptr) return run_mapping(a, ctx);
 
   const auto cycles =
       static_cast<std::uint64_t>(std::llround(a.seconds * 1e6 / static_cast<double>(a.period_us)));
@@ -238,11 +321,8 @@ int run_profile(const ProfileArgs& args_in) {
     auto j = rt::rt_report_json(exec);
     j["seconds"] = a.seconds;
     j["load"] = a.load;
-    j["rt_setup"] = {{"fifo_priority", a.priority},
-                     {"fifo_granted", setup.fifo_granted},
-                     {"cpu", a.cpu},
-                     {"affinity_granted", setup.affinity_granted},
-                     {"mlockall", setup.memory_locked}};
+    j["stages_kind"] = "synthetic";
+    j["rt_setup"] = setup_json(a, setup);
     std::cout << j.dump() << '\n';
   }
   return kExitOk;
@@ -254,8 +334,10 @@ Command register_profile(CLI::App& parent) {
   auto args = std::make_shared<ProfileArgs>();
   CLI::App* sub = parent.add_subcommand(
       "profile",
-      "Latency profiling of the control loop running for real (real clock, SCHED_FIFO thread, "
-      "synthetic per-stage workload): per-stage and wake-up latency, deadline misses");
+      "Latency profiling of the control loop running for real (real clock, SCHED_FIFO thread; "
+      "synthetic stages with --load none/cpu, the real mapping-mode stages against the loopback "
+      "cafe while the mapper works with --load mapping): per-stage and wake-up latency, "
+      "deadline misses");
   sub->add_option("--seconds", args->seconds, "How long to run (s)")->capture_default_str();
   sub->add_option("--period-us", args->period_us, "Control period (us)")->capture_default_str();
   sub->add_option("--load", args->load, "Background load on the other CPU: " + load_names())
@@ -265,6 +347,11 @@ Command register_profile(CLI::App& parent) {
   sub->add_option("--cpu", args->cpu, "CPU for the loop (default: the last one)");
   sub->add_option("--work-scale", args->work_scale, "Multiplies the synthetic stage work")
       ->capture_default_str();
+  sub->add_option("--tour", args->tour,
+                  "--load mapping: the task whose mapping route the tele-operator drives")
+      ->capture_default_str();
+  sub->add_option("--config", args->config,
+                  "--load mapping: robot configuration (default: built-in defaults)");
   sub->add_flag("--json", args->json, "Print the report's \"rt\" object on stdout");
   return {sub, [args] { return run_profile(*args); }};
 }

@@ -2,7 +2,7 @@
 # map/plan thread's workers, the service thread, the loopback runs (nav, map, demo) and the
 # service (`incline run`). All cross-thread traffic goes through rt/ queues and mailboxes.
 incline_library(NAME incline_core_controller
-                SOURCES options.cpp map_bundle.cpp control_loop.cpp plan_worker.cpp
+                SOURCES options.cpp map_bundle.cpp mapping_setup.cpp mapping_profile.cpp control_loop.cpp plan_worker.cpp
                         log_format.cpp nav_run.cpp map_run.cpp run_picture.cpp service_run.cpp
                 LIBS incline_core_common incline_core_localization incline_core_local_planner
                      incline_core_navigator incline_core_planning incline_core_safety
@@ -16,6 +16,10 @@ incline_app_link(incline_core_controller)
 # thread's zero-allocation claim is checked, not assumed.
 incline_test(NAME integration_nav_test SOURCES ${PROJECT_SOURCE_DIR}/tests/integration/nav_test.cpp
              LIBS incline_core_controller incline_rt_alloc_hook TIMEOUT 600)
+# `incline profile --load mapping` underneath (real time: a 2 s run).
+incline_test(NAME integration_mapping_profile_test
+             SOURCES ${PROJECT_SOURCE_DIR}/tests/integration/mapping_profile_test.cpp
+             LIBS incline_core_controller incline_rt_alloc_hook TIMEOUT 120)
 # `incline run` as systemd runs it (spawns the binary; real time, so labelled slow).
 incline_test(NAME integration_service_test
              SOURCES ${PROJECT_SOURCE_DIR}/tests/integration/service_test.cpp

@@ -14,6 +14,7 @@
 #include "core/controller/control_loop.h"
 #include "core/controller/log_format.h"
 #include "core/controller/map_bundle.h"
+#include "core/controller/mapping_setup.h"
 #include "core/controller/options.h"
 #include "drivers/sim/loopback.h"
 #include "drivers/sim/teleop.h"
@@ -33,38 +34,6 @@ namespace {
 namespace fs = std::filesystem;
 using json = nlohmann::ordered_json;
 constexpr double kNsToS = 1e-9;
-
-/// The control loop's clouds into the octree's hand-off queue. Real-time safe.
-class QueueCloudSink final : public CloudSink {
- public:
-  explicit QueueCloudSink(maps::CloudQueue& q) : q_(q) {}
-  void publish(const drivers::rgbd::PointCloud& cloud, const Eigen::Isometry3f& odom_T_camera,
-               std::int64_t stamp_ns) noexcept override {
-    maps::CloudFrame* f = q_.try_acquire();
-    if (f == nullptr) return;  // the mapper is behind: dropped and counted by the queue
-    const auto n = static_cast<std::uint32_t>(
-        std::min<std::size_t>(static_cast<std::size_t>(cloud.count), f->points.size()));
-    for (std::uint32_t i = 0; i < n; ++i) {
-      const auto& p = cloud.points[i];
-      f->points[i] = {p.x, p.y, p.z};
-    }
-    f->count = n;
-    f->sequence = ++seq_;
-    f->stamp_s = static_cast<double>(stamp_ns) * kNsToS;
-    f->sensor_in_map = odom_T_camera;  // odometry frame; the mapper side corrects it
-    q_.publish(f);
-  }
-
- private:
-  maps::CloudQueue& q_;
-  std::uint64_t seq_ = 0;
-};
-
-Eigen::Isometry3f planar(const Pose2D& p) {
-  return Eigen::Isometry3f(
-      Eigen::Translation3f(static_cast<float>(p.x_m), static_cast<float>(p.y_m), 0.0F) *
-      Eigen::AngleAxisf(static_cast<float>(p.yaw_rad), Eigen::Vector3f::UnitZ()));
-}
 
 /// Interpolated pose from a time-ordered history (clamped at the ends).
 template <class T, class Get>
@@ -268,38 +237,17 @@ Expected<MapRunResult> run_mapping(const drivers::sim::Task& task, const std::st
   auto& loop = **loop_or;
 
   // The map/plan thread's mapping half.
-  const auto info = sim.robot().depth().info();
-  const int dec = std::max(1, o.cloud.decimation);
-  maps::CloudQueueOptions cqo;
-  cqo.slots = static_cast<std::uint32_t>(std::max(2, mc.frame_queue_capacity));
-  cqo.max_points =
-      static_cast<std::uint32_t>(((info.width + dec - 1) / dec) * ((info.height + dec - 1) / dec));
+  const maps::CloudQueueOptions cqo =
+      cloud_queue_options(mc, sim.robot().depth().info(), o.cloud.decimation);
   maps::CloudQueue clouds(cqo);
   QueueCloudSink sink(clouds);
   loop.set_cloud_sink(&sink);
 
-  maps::OctreeMapperOptions mo;
-  mo.map.resolution_m = mc.octree_resolution_m;
-  mo.map.occupancy_threshold = mc.occupancy_threshold;
-  mo.map.prob_hit = mc.prob_hit;
-  mo.map.prob_miss = mc.prob_miss;
-  mo.map.clamp_min = mc.clamp_min;
-  mo.map.clamp_max = mc.clamp_max;
-  mo.map.max_range_m = mc.max_range_m;
-  mo.map.max_points_per_frame = cqo.max_points;
-  mo.keep_keyframes = !opt.true_poses;
-  if (const std::string bad = mo.map.validate(); !bad.empty()) {
-    return Error{"mapping options: " + bad};
-  }
-  maps::OctreeMapper mapper(mo);
+  auto mo = octree_mapper_options(mc, cqo.max_points, !opt.true_poses);
+  if (!mo) return Error{mo.error()};
+  maps::OctreeMapper mapper(*mo);
 
-  maps::slam2d::Slam2DOptions so;
-  so.laser_in_base = laser_in_base(o.mounts);
-  so.node_min_travel_m = mc.node_min_travel_m;
-  so.node_min_rotation_rad = mc.node_min_rotation_deg * std::numbers::pi / 180.0;
-  so.loop_closure = mc.loop_closure;
-  so.loop_search_radius_m = mc.loop_search_radius_m;
-  so.loop_min_travel_m = mc.loop_min_travel_m;
+  const maps::slam2d::Slam2DOptions so = slam_options(o, mc);
   maps::slam2d::Slam2D slam(so);
   const Pose2D lib = so.laser_in_base;
   const Pose2D base_in_laser = inverse(lib);
@@ -349,7 +297,7 @@ Expected<MapRunResult> run_mapping(const drivers::sim::Task& task, const std::st
     if (scan_odom.empty()) return Eigen::Isometry3f::Identity();
     const int i = static_cast<int>(scan_odom.size()) - 1;
     const Pose2D base = compose(compose(anchor, slam.scan_pose(i)), base_in_laser);
-    return planar(compose(base, inverse(scan_odom.back())));
+    return planar_isometry(compose(base, inverse(scan_odom.back())));
   };
 
   exec.arm(lo.start_ns);
@@ -482,7 +430,7 @@ Expected<MapRunResult> run_mapping(const drivers::sim::Task& task, const std::st
       const auto i = static_cast<std::size_t>(it->second.scan_index);
       const Pose2D base = compose(laser_poses[i], base_in_laser);
       const Eigen::Isometry3f corrected =
-          planar(compose(base, inverse(scan_odom[i]))) * it->second.odom_T_camera;
+          planar_isometry(compose(base, inverse(scan_odom[i]))) * it->second.odom_T_camera;
       kf_err.add(corrected, it->second.truth_camera);
       return corrected;
     });
@@ -495,19 +443,10 @@ Expected<MapRunResult> run_mapping(const drivers::sim::Task& task, const std::st
   const fs::path dir(out_dir);
   if (auto r = mapper.map().save_bt((dir / "octree.bt").string()); !r) return Error{r.error()};
 
-  maps::TraverseOptions tr;
-  tr.method = mc.method == service::TraverseMethod::kHeightmap ? maps::TraverseMethod::kHeightMap
-                                                               : maps::TraverseMethod::kLayers;
-  tr.layers = mc.layers;
-  tr.layer_spacing_m = mc.layer_spacing_m;
-  tr.theta_rad = opt.config.robot.max_climb_slope_deg * std::numbers::pi / 180.0;
-  tr.robot_height_m = opt.config.robot.height_m;
-  tr.footprint_radius_m = opt.config.robot.footprint_radius_m;
-  if (const std::string bad = tr.validate(mc.octree_resolution_m); !bad.empty()) {
-    return Error{"traverse options: " + bad};
-  }
+  auto tr = traverse_options(opt.config);
+  if (!tr) return Error{tr.error()};
   const auto t_tr = std::chrono::steady_clock::now();
-  auto tm = maps::build_traversable_map(mapper.map().tree(), tr);
+  auto tm = maps::build_traversable_map(mapper.map().tree(), *tr);
   if (!tm) return Error{"traversable map: " + tm.error()};
   const double traverse_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_tr).count();

@@ -1,0 +1,58 @@
+#pragma once
+// The pieces of the map/plan thread's mapping half that both the lockstep mapping tour
+// (`incline map`, map_run.cpp) and the real-time mapping profile (`incline profile --load
+// mapping`, mapping_profile.cpp) wire the same way: the control loop's clouds into the
+// octree's hand-off queue, and the mapper, SLAM and traversable-map options from the robot's
+// configuration. Not real-time safe except where a function says so.
+
+#include <cstdint>
+
+#include <Eigen/Geometry>
+
+#include "core/common/expected.h"
+#include "core/controller/control_loop.h"
+#include "core/controller/options.h"
+#include "core/service/config.h"
+#include "drivers/rgbd/depth_source.h"
+#include "maps/octree/cloud_queue.h"
+#include "maps/octree/octree_mapper.h"
+#include "maps/slam2d/slam2d.h"
+#include "maps/traverse/traversable_map.h"
+
+namespace incline::core::controller {
+
+/// The control loop's clouds into the octree's hand-off queue (odometry frame: the mapper side
+/// corrects the pose). A full queue drops the cloud and the queue counts it.
+class QueueCloudSink final : public CloudSink {
+ public:
+  explicit QueueCloudSink(maps::CloudQueue& q) noexcept : q_(q) {}
+  /// Real-time safe.
+  void publish(const drivers::rgbd::PointCloud& cloud, const Eigen::Isometry3f& odom_T_camera,
+               std::int64_t stamp_ns) noexcept override;
+
+ private:
+  maps::CloudQueue& q_;
+  std::uint64_t seq_ = 0;
+};
+
+/// Queue slots from the config, slot size from the camera and the cloud decimation.
+[[nodiscard]] maps::CloudQueueOptions cloud_queue_options(const service::MappingConfig& mc,
+                                                          const drivers::rgbd::CameraInfo& camera,
+                                                          int decimation);
+
+/// The octree mapper's options; an error names the bad mapping field.
+[[nodiscard]] Expected<maps::OctreeMapperOptions> octree_mapper_options(
+    const service::MappingConfig& mc, std::uint32_t max_points_per_frame, bool keep_keyframes);
+
+/// 2D SLAM's options: the laser mount and the mapping section's node and loop-closure fields.
+[[nodiscard]] maps::slam2d::Slam2DOptions slam_options(const ControllerOptions& o,
+                                                       const service::MappingConfig& mc);
+
+/// The traversable map's options (robot size, climbable slope, layers); an error names the bad
+/// field.
+[[nodiscard]] Expected<maps::TraverseOptions> traverse_options(const service::Config& c);
+
+/// map ← camera for a plane pose (z up). Real-time safe.
+[[nodiscard]] Eigen::Isometry3f planar_isometry(const Pose2D& p) noexcept;
+
+}  // namespace incline::core::controller
