@@ -58,7 +58,10 @@ cyclictest: deps
 
 # The café in loopback mode: mapping tour, traversable map, the five navigation tasks;
 # out/demo/report.md, the JSON reports and the pictures.
-demo: build
+# The demo needs only the binary: build just that target (a fresh machine need not compile the
+# tests and benches first).
+demo: configure
+	$(CMAKE) --build build -j $(JOBS) --target incline
 	./build/incline demo --out out/demo
 
 cross-aarch64: deps
