@@ -456,6 +456,24 @@ Expected<MapRunResult> run_mapping(const drivers::sim::Task& task, const std::st
   }
   const Completion comp =
       complete_map(*tm, base_poses, opt.config.robot.footprint_radius_m, opt.max_hole_cells);
+  {
+    // The statistics describe the map as written, after the completion.
+    auto& st = tm->stats;
+    st.cells_free = st.cells_occupied = st.cells_unknown = 0;
+    const auto& geo = tm->grid.geometry();
+    for (int y = 0; y < geo.height; ++y) {
+      for (int x = 0; x < geo.width; ++x) {
+        const maps::CellIndex c{x, y};
+        if (tm->grid.is_unknown(c)) {
+          ++st.cells_unknown;
+        } else if (tm->grid.is_occupied(c)) {
+          ++st.cells_occupied;
+        } else {
+          ++st.cells_free;
+        }
+      }
+    }
+  }
   if (auto r = maps::write_map_dir(*tm, out_dir); !r) return Error{r.error()};
 
   // AMCL's laser map from the SLAM poses, on the traversable map's grid alignment.

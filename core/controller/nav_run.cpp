@@ -432,8 +432,12 @@ Expected<NavRunResult> run_navigation(const drivers::sim::Task& task, const MapB
                             static_cast<double>(period_ns);
       x["cause"] = safety::to_string(hit->cause);
       x["detected_after_ms"] = static_cast<double>(hit->detected_ns - f0) / 1e6;
+      // Two intervals: from the cause (the data went stale, the fault was raised) to the zero
+      // command, and from the first cycle that saw it to the zero command (the budget's).
       x["stop_latency_ms"] = lat_ms;
-      x["stop_latency_cycles"] = cycles;
+      x["stop_latency_cycles"] =
+          static_cast<double>(hit->latency_ns()) / static_cast<double>(period_ns);
+      x["detected_to_zero_cycles"] = cycles;
       x["within_budget"] = cycles <= o.safety.stop_latency_budget_cycles;
     } else if (fr.spec.kind == drivers::sim::FaultKind::kKidnap) {
       // The navigator's recovery: the first cycle after the kidnap that rotates in place.
