@@ -224,26 +224,15 @@ Expected<MapRunResult> run_mapping(const drivers::sim::Task& task, const std::st
 
   ControllerOptions o = controller_options(opt.config, Mode::kMapping);
   o.seed = task.seed;
-  auto lo = drivers::sim::LoopbackOptions::for_mapping(task);
-  lo.depth_enabled = true;
-  auto sim_or = drivers::sim::LoopbackSim::create(task.world, lo);
-  if (!sim_or) return Error{sim_or.error()};
-  auto& sim = **sim_or;
+  auto rig = make_mapping_rig(task, o, mc);
+  if (!rig) return Error{rig.error()};
+  const auto& lo = rig->loopback;
+  auto& sim = *rig->sim;
+  auto& ch = *rig->channels;
+  auto& loop = *rig->loop;
+  auto& clouds = *rig->clouds;
 
-  Channels ch(o.channels);
-  ControlDevices dev{&sim.robot().can(), sim.robot().laser_stream(), &sim.robot().depth()};
-  auto loop_or = ControlLoop::create(o, dev, nullptr, ch);
-  if (!loop_or) return Error{loop_or.error()};
-  auto& loop = **loop_or;
-
-  // The map/plan thread's mapping half.
-  const maps::CloudQueueOptions cqo =
-      cloud_queue_options(mc, sim.robot().depth().info(), o.cloud.decimation);
-  maps::CloudQueue clouds(cqo);
-  QueueCloudSink sink(clouds);
-  loop.set_cloud_sink(&sink);
-
-  auto mo = octree_mapper_options(mc, cqo.max_points, !opt.true_poses);
+  auto mo = octree_mapper_options(mc, clouds.max_points(), !opt.true_poses);
   if (!mo) return Error{mo.error()};
   maps::OctreeMapper mapper(*mo);
 

@@ -45,24 +45,14 @@ Expected<MappingProfileResult> run_mapping_profile(
   o.seed = task.seed;
   o.executive.period_us = opt.period_us;
   o.executive.summary_every_cycles = 0;
-  auto lo = drivers::sim::LoopbackOptions::for_mapping(task);
-  lo.depth_enabled = true;
-  auto sim_or = drivers::sim::LoopbackSim::create(task.world, lo);
-  if (!sim_or) return Error{sim_or.error()};
-  auto& sim = **sim_or;
+  auto rig = make_mapping_rig(task, o, mc);
+  if (!rig) return Error{rig.error()};
+  auto& sim = *rig->sim;
+  auto& ch = *rig->channels;
+  auto& loop = *rig->loop;
+  auto& clouds = *rig->clouds;
 
-  Channels ch(o.channels);
-  ControlDevices dev{&sim.robot().can(), sim.robot().laser_stream(), &sim.robot().depth()};
-  auto loop_or = ControlLoop::create(o, dev, nullptr, ch);
-  if (!loop_or) return Error{loop_or.error()};
-  auto& loop = **loop_or;
-
-  const maps::CloudQueueOptions cqo =
-      cloud_queue_options(mc, sim.robot().depth().info(), o.cloud.decimation);
-  maps::CloudQueue clouds(cqo);
-  QueueCloudSink sink(clouds);
-  loop.set_cloud_sink(&sink);
-  auto mo = octree_mapper_options(mc, cqo.max_points, false);
+  auto mo = octree_mapper_options(mc, clouds.max_points(), false);
   if (!mo) return Error{mo.error()};
   maps::OctreeMapper mapper(*mo);
   const maps::slam2d::Slam2DOptions so = slam_options(o, mc);

@@ -35,6 +35,27 @@ maps::CloudQueueOptions cloud_queue_options(const service::MappingConfig& mc,
   return q;
 }
 
+Expected<MappingRig> make_mapping_rig(const drivers::sim::Task& task, const ControllerOptions& o,
+                                      const service::MappingConfig& mc) {
+  MappingRig rig;
+  rig.loopback = drivers::sim::LoopbackOptions::for_mapping(task);
+  rig.loopback.depth_enabled = true;
+  auto sim = drivers::sim::LoopbackSim::create(task.world, rig.loopback);
+  if (!sim) return Error{sim.error()};
+  rig.sim = std::move(*sim);
+  rig.channels = std::make_unique<Channels>(o.channels);
+  auto& robot = rig.sim->robot();
+  const ControlDevices dev{&robot.can(), robot.laser_stream(), &robot.depth()};
+  auto loop = ControlLoop::create(o, dev, nullptr, *rig.channels);
+  if (!loop) return Error{loop.error()};
+  rig.clouds = std::make_unique<maps::CloudQueue>(
+      cloud_queue_options(mc, robot.depth().info(), o.cloud.decimation));
+  rig.sink = std::make_unique<QueueCloudSink>(*rig.clouds);
+  rig.loop = std::move(*loop);
+  rig.loop->set_cloud_sink(rig.sink.get());
+  return rig;
+}
+
 Expected<maps::OctreeMapperOptions> octree_mapper_options(const service::MappingConfig& mc,
                                                           std::uint32_t max_points_per_frame,
                                                           bool keep_keyframes) {

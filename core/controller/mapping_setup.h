@@ -6,14 +6,18 @@
 // configuration. Not real-time safe except where a function says so.
 
 #include <cstdint>
+#include <memory>
 
 #include <Eigen/Geometry>
 
 #include "core/common/expected.h"
+#include "core/controller/channels.h"
 #include "core/controller/control_loop.h"
 #include "core/controller/options.h"
 #include "core/service/config.h"
 #include "drivers/rgbd/depth_source.h"
+#include "drivers/sim/loopback.h"
+#include "drivers/sim/task.h"
 #include "maps/octree/cloud_queue.h"
 #include "maps/octree/octree_mapper.h"
 #include "maps/slam2d/slam2d.h"
@@ -34,6 +38,23 @@ class QueueCloudSink final : public CloudSink {
   maps::CloudQueue& q_;
   std::uint64_t seq_ = 0;
 };
+
+/// The loopback mapping rig: the task's simulator with the depth camera on, the channels, the
+/// control loop in mapping mode on the simulator's device ends, and the clouds' hand-off queue
+/// it publishes into. Members are destroyed loop first, simulator last.
+struct MappingRig {
+  drivers::sim::LoopbackOptions loopback;
+  std::unique_ptr<drivers::sim::LoopbackSim> sim;
+  std::unique_ptr<Channels> channels;
+  std::unique_ptr<maps::CloudQueue> clouds;
+  std::unique_ptr<QueueCloudSink> sink;
+  std::unique_ptr<ControlLoop> loop;
+};
+
+/// Builds the rig for `task` with the controller options `o` (mapping mode).
+[[nodiscard]] Expected<MappingRig> make_mapping_rig(const drivers::sim::Task& task,
+                                                    const ControllerOptions& o,
+                                                    const service::MappingConfig& mc);
 
 /// Queue slots from the config, slot size from the camera and the cloud decimation.
 [[nodiscard]] maps::CloudQueueOptions cloud_queue_options(const service::MappingConfig& mc,
