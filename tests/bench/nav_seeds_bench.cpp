@@ -7,7 +7,9 @@
 //   avg_speed      mean of the runs' average speed (m/s)
 //   plan_ms        median first-plan time; replan_med_ms / replan_max_ms over every replan
 //                  (task5: after person_1 blocks the path)
-// A table per task is also printed on stderr. INCLINE_NAV_SEEDS=N runs seeds 1..N instead.
+// A table per task is also printed on stderr. INCLINE_NAV_SEEDS=N runs seeds 1..N instead;
+// INCLINE_NAV_MAP=DIR runs on that map directory instead of the true maps (e.g. the map the
+// demo's mapping tour built: out/demo/map).
 
 #include <algorithm>
 #include <cstdio>
@@ -32,8 +34,16 @@ namespace fs = std::filesystem;
 
 const std::string kTasks = std::string(INCLINE_SOURCE_DIR) + "/config/tasks/";
 
-const MapBundle& truth_maps() {
+const MapBundle& run_maps() {
   static const MapBundle maps = [] {
+    if (const char* d = std::getenv("INCLINE_NAV_MAP")) {
+      auto b = load_map_bundle(d);
+      if (!b) {
+        std::fprintf(stderr, "INCLINE_NAV_MAP: %s\n", b.error().c_str());
+        std::abort();
+      }
+      return std::move(*b);
+    }
     const std::string dir = (fs::temp_directory_path() / "incline_nav_seeds_truth").string();
     auto task = drivers::sim::load_task(kTasks + "task1_ground.yaml");
     if (!task) std::abort();
@@ -68,7 +78,7 @@ void BM_TaskSeeds(benchmark::State& state, const std::string& name) {
     for (int seed = 1; seed <= seeds; ++seed) {
       task->seed = static_cast<std::uint64_t>(seed);
       NavRunOptions o;
-      auto r = run_navigation(*task, truth_maps(), o);
+      auto r = run_navigation(*task, run_maps(), o);
       if (!r) {
         state.SkipWithError(r.error().c_str());
         return;
