@@ -191,12 +191,21 @@ TEST(Tasks, EveryFileFollowsTheSpec) {
 
 // The simulator's own task loader (drivers/sim/task.h) accepts every file, with what we meant.
 TEST(Tasks, TheSimulatorsLoaderAcceptsEveryFile) {
+  const auto tour = drivers::sim::load_task((kTasks / "mapping_tour.yaml").string());
+  ASSERT_TRUE(tour.ok()) << tour.error();
+  ASSERT_TRUE(tour->mapping.has_value());
+  EXPECT_GE(tour->mapping->route.size(), 2u);
   for (const auto& path : task_files()) {
     const auto t = drivers::sim::load_task(path.string());
     ASSERT_TRUE(t.ok()) << t.error();
     EXPECT_EQ(t->world.name, "cafe");
     ASSERT_TRUE(t->mapping.has_value()) << path;
-    EXPECT_EQ(t->mapping->route.size(), 9u);
+    // Every task carries the tour's route (the map a task runs on is the tour's).
+    ASSERT_EQ(t->mapping->route.size(), tour->mapping->route.size()) << path;
+    for (std::size_t i = 0; i < t->mapping->route.size(); ++i) {
+      EXPECT_EQ(t->mapping->route[i].x_m, tour->mapping->route[i].x_m) << path << " point " << i;
+      EXPECT_EQ(t->mapping->route[i].y_m, tour->mapping->route[i].y_m) << path << " point " << i;
+    }
     if (path.filename() == "mapping_tour.yaml") {
       EXPECT_FALSE(t->navigation.has_value());
       continue;
