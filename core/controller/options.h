@@ -84,6 +84,13 @@ struct ControllerOptions {
   /// A start the planner finds too close to an obstacle (the robot brushed a wall) is moved to
   /// the nearest free cell within this radius and the path starts with the real start.
   double start_snap_radius_m = 0.5;
+  /// A goal in free space but too close to a blocked cell for the planning footprint (which
+  /// keeps planning_margin_m more than the robot) is moved to the nearest free cell within this
+  /// fraction of its xy tolerance, as move_base's planner tolerance does. The navigator still
+  /// judges arrival at the real goal; the rest of the tolerance is left to the local planner
+  /// (its own xy tolerance is at most 0.6 of the goal's). A goal in an obstacle, in unknown
+  /// space or off the map is never moved.
+  double goal_snap_fraction = 0.35;
   std::uint64_t seed = 1;  ///< planner samples and AMCL particles follow it
   service::ServiceConfig service;
   service::RunMode run_mode = service::RunMode::kLoopback;  ///< reported in the status

@@ -64,27 +64,27 @@ int PlanWorker::run_pending() {
   return n;
 }
 
-bool PlanWorker::snap_start(Point2D& start) const noexcept {
+bool PlanWorker::snap_to_free(Point2D& p, double radius_m) const noexcept {
   const auto& g = map_.geometry();
-  const auto c = g.world_to_cell(start.x_m, start.y_m);
-  const int r = static_cast<int>(std::ceil(o_.start_snap_radius_m / g.resolution_m));
-  double best = 1e18;
+  const auto c = g.world_to_cell(p.x_m, p.y_m);
+  const int r = static_cast<int>(std::ceil(radius_m / g.resolution_m)) + 1;
+  double best = radius_m * radius_m;  // exact distance from p to the cell centre
   bool found = false;
-  Point2D out = start;
+  Point2D out = p;
   for (int dy = -r; dy <= r; ++dy) {
     for (int dx = -r; dx <= r; ++dx) {
-      const double d2 = static_cast<double>(dx * dx + dy * dy);
-      if (d2 > static_cast<double>(r * r) || d2 >= best) continue;
       if (!map_.cell_free(c.x + dx, c.y + dy)) continue;
       double wx = 0.0;
       double wy = 0.0;
       g.cell_to_world({c.x + dx, c.y + dy}, wx, wy);
+      const double d2 = (wx - p.x_m) * (wx - p.x_m) + (wy - p.y_m) * (wy - p.y_m);
+      if (d2 > best) continue;
       best = d2;
       out = {wx, wy};
       found = true;
     }
   }
-  if (found) start = out;
+  if (found) p = out;
   return found;
 }
 
@@ -95,7 +95,7 @@ void PlanWorker::answer(const PlanRequestMsg& msg) {
   rec.replan = req.use_local_obstacles;
   rec.stamp_ns = req.stamp_ns;
   rec.obstacle_points = msg.obstacle_count;
-  const Point2D goal{req.goal.x_m, req.goal.y_m};
+  Point2D goal{req.goal.x_m, req.goal.y_m};
   Point2D start{req.start.x_m, req.start.y_m};
   const auto t0 = std::chrono::steady_clock::now();
   double overlay_ms = 0.0;
@@ -111,7 +111,10 @@ void PlanWorker::answer(const PlanRequestMsg& msg) {
   const std::uint64_t seed = mix(o_.seed, req.id);
   const auto cls = map_.classify(start);
   if (cls == planning::PointValidity::kTooClose || cls == planning::PointValidity::kOccupied) {
-    rec.start_snapped = snap_start(start);
+    rec.start_snapped = snap_to_free(start, o_.start_snap_radius_m);
+  }
+  if (map_.classify(goal) == planning::PointValidity::kTooClose) {
+    rec.goal_snapped = snap_to_free(goal, o_.goal_snap_fraction * req.goal_tolerance_xy_m);
   }
   planning::PlanStatus s = planner_->solve(map_, start, goal, seed, o_.termination);
   const auto t1 = std::chrono::steady_clock::now();

@@ -41,6 +41,7 @@ struct PlanRecord {
   double raw_length_m = 0.0;
   std::uint32_t obstacle_points = 0;
   bool start_snapped = false;
+  bool goal_snapped = false;  ///< planned to a free cell near the goal (goal_snap_fraction)
   std::vector<Point2D> path;
   /// The two trees (start tree, goal tree) as segments child → parent, world frame. Kept for
   /// the first max_tree_records plans only.
@@ -73,7 +74,9 @@ class PlanWorker {
   PlanWorker(const ControllerOptions& options, const maps::OccupancyGrid& traversable,
              Channels& channels, const PlanWorkerOptions& worker);
   void answer(const PlanRequestMsg& msg);
-  bool snap_start(Point2D& start) const noexcept;
+  /// Moves `p` to the nearest cell where the planning footprint fits, within radius_m. False
+  /// (and `p` unchanged) when there is none.
+  bool snap_to_free(Point2D& p, double radius_m) const noexcept;
 
   ControllerOptions o_;
   PlanWorkerOptions w_;
