@@ -136,8 +136,36 @@ MapStatus FootprintMap::set_map(const maps::OccupancyGrid& grid, const maps::Dis
       static_skip_[i] = blocked ? 0 : skip_for(clear - r_cells, max_skip);
     }
   }
+  find_narrow_cells();
   set_overlay({});
   return MapStatus::kOk;
+}
+
+void FootprintMap::find_narrow_cells() {
+  narrow_cells_.clear();
+  const int max_run = options_.narrow_passage_cells;
+  if (max_run <= 0) return;
+  const auto blocked_at = [&](int x, int y) {
+    return !contains(x, y) || static_blocked_[index(x, y)] != 0;
+  };
+  // The free run through (cx, cy) along x and along y: steps each way to the first blocked
+  // cell. Only runs of at most max_run cells matter, so each side stops after max_run steps.
+  // (Diagonal runs would flag every cell near a room's corner, not only the passages.)
+  static constexpr int kDirs[2][2] = {{1, 0}, {0, 1}};
+  for (int cy = 0; cy < geometry_.height; ++cy) {
+    for (int cx = 0; cx < geometry_.width; ++cx) {
+      if (static_blocked_[index(cx, cy)] != 0) continue;
+      for (const auto& d : kDirs) {
+        int run = 1;
+        for (int s = 1; run <= max_run && !blocked_at(cx + s * d[0], cy + s * d[1]); ++s) ++run;
+        for (int s = 1; run <= max_run && !blocked_at(cx - s * d[0], cy - s * d[1]); ++s) ++run;
+        if (run <= max_run) {
+          narrow_cells_.push_back(static_cast<std::int32_t>(index(cx, cy)));
+          break;
+        }
+      }
+    }
+  }
 }
 
 int FootprintMap::set_overlay(std::span<const core::Point2D> obstacle_points_m) noexcept {

@@ -34,6 +34,11 @@ struct FootprintMapOptions {
   /// Longest jump of the segment walk in cells (0 disables the distance-field skipping). Also
   /// bounds the area an overlay point updates, so it trades open-space speed for overlay cost.
   int max_skip_cells = 16;
+  /// A free cell is in a narrow passage when, along x or along y, the run of free cells
+  /// through it is at most this long with blocked cells at both ends (a
+  /// door, a gap between obstacles: the bridge test of Hsu et al. 2003 on the grid). The
+  /// planners can sample these more often. 0: no narrow-passage cells.
+  int narrow_passage_cells = 3;
 };
 
 /// Why a point is, or is not, a valid robot position.
@@ -119,6 +124,11 @@ class FootprintMap {
   [[nodiscard]] std::int32_t component_count() const noexcept { return component_count_; }
   /// Row-major indices of the cells of component `label` (1..component_count()).
   [[nodiscard]] std::span<const std::int32_t> component_cells(std::int32_t label) const noexcept;
+  /// Row-major indices of the narrow-passage cells of the static map (see
+  /// FootprintMapOptions::narrow_passage_cells); an overlay may block some of them.
+  [[nodiscard]] std::span<const std::int32_t> narrow_cells() const noexcept {
+    return {narrow_cells_.data(), narrow_cells_.size()};
+  }
   /// Number of free cells (all components).
   [[nodiscard]] std::size_t free_cell_count() const noexcept;
 
@@ -130,6 +140,7 @@ class FootprintMap {
   void stamp(int cx, int cy) noexcept;
   void stamp_skip(int cx, int cy) noexcept;
   void label_components() noexcept;
+  void find_narrow_cells();
 
   FootprintMapOptions options_;
   maps::GridGeometry geometry_;
@@ -151,6 +162,7 @@ class FootprintMap {
   std::vector<std::int32_t> queue_;        // flood-fill work buffer, one slot per cell
   std::vector<std::int32_t> comp_offset_;  // component c's cells: [offset[c], offset[c+1])
   std::vector<std::int32_t> comp_cells_;
+  std::vector<std::int32_t> narrow_cells_;  // static map
   std::int32_t component_count_ = 0;
 };
 

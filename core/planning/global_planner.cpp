@@ -131,7 +131,15 @@ GridPoint GlobalPlanner::sample() noexcept {
   const auto n = static_cast<std::uint32_t>(sample_cells_.size());
   GridPoint p;
   for (int attempt = 0; attempt < 16; ++attempt) {
-    const std::int32_t c = sample_cells_[rng_.below(n)];
+    std::int32_t c = sample_cells_[rng_.below(n)];
+    if (!narrow_cells_.empty() && options_.narrow_sample_fraction > 0.0 &&
+        rng_.uniform01() < options_.narrow_sample_fraction) {
+      // A narrow-passage cell, if it lies in this query's component (an overlay may have
+      // blocked it, or it lies elsewhere): otherwise the uniform draw stands.
+      const std::int32_t nc =
+          narrow_cells_[rng_.below(static_cast<std::uint32_t>(narrow_cells_.size()))];
+      if (map_->component(nc % geometry_.width, nc / geometry_.width) == sample_component_) c = nc;
+    }
     const int cx = c % geometry_.width;
     const int cy = c / geometry_.width;
     const double du = rng_.uniform01();
@@ -148,33 +156,65 @@ GridPoint GlobalPlanner::sample() noexcept {
 GlobalPlanner::Extend GlobalPlanner::extend(Tree& tree, const GridPoint& target,
                                             int& new_id) noexcept {
   new_id = -1;
+  ++stats_.extensions;
+  if (options_.kind == PlannerKind::kVssRrt) {
+    // Connect x_near straight to x_rand; on a collision keep the last free point before it.
+    // When that gets nowhere (x_near sits against the obstacle between it and x_rand: in a
+    // map of rooms, most samples lie behind a wall from their nearest node), try the next
+    // nearest nodes, one of which may see past the obstacle (through the door). One k-nearest
+    // query serves them all (its first is the nearest).
+    int ids[NearestIndex::kMaxK];
+    const int k = std::clamp(options_.extend_candidates, 1, NearestIndex::kMaxK);
+    const int n = k == 1 ? ((ids[0] = tree.index.nearest(target)) >= 0 ? 1 : 0)
+                         : tree.index.k_nearest(target, k, ids);
+    if (n == 0) return Extend::kTrapped;
+    // A sample this close to the tree adds nothing (the nearest is within min_extension).
+    if (distance(tree.index.point(ids[0]), target) < min_extension_cells_) return Extend::kTrapped;
+    for (int i = 0; i < n; ++i) {
+      const Extend r = extend_from(tree, ids[i], target, new_id);
+      if (r != Extend::kTrapped) {
+        if (i > 0) ++stats_.extensions_retried;
+        return r;
+      }
+      if (pool_full_) return r;
+    }
+    ++stats_.extensions_blocked;
+    return Extend::kTrapped;
+  }
+
   const int near = tree.index.nearest(target);
   if (near < 0) return Extend::kTrapped;
   const GridPoint from = tree.index.point(near);
   const double d = distance(from, target);
   if (d < min_extension_cells_) return Extend::kTrapped;
 
-  if (options_.kind == PlannerKind::kVssRrt) {
-    // Connect x_near straight to x_rand; on a collision keep the last free point before it.
-    ++stats_.segment_checks;
-    const double t_hit = map_->first_blocked(from, target);
-    if (t_hit > 1.0) {
-      new_id = add_node(tree, target, near);
-      return new_id >= 0 ? Extend::kReached : Extend::kTrapped;
-    }
-    const double t = t_hit - backoff_cells_ / d;
-    if (t * d < min_extension_cells_) return Extend::kTrapped;
-    new_id = add_node(tree, lerp(from, target, t), near);
-    return new_id >= 0 ? Extend::kAdvanced : Extend::kTrapped;
-  }
-
   // Fixed step σ: move at most σ towards the target; drop the extension if it collides.
   const bool reaches = d <= step_cells_;
   const GridPoint to = reaches ? target : lerp(from, target, step_cells_ / d);
-  if (!segment_free(from, to)) return Extend::kTrapped;
+  if (!segment_free(from, to)) {
+    ++stats_.extensions_blocked;
+    return Extend::kTrapped;
+  }
   new_id = add_node(tree, to, near);
   if (new_id < 0) return Extend::kTrapped;
   return reaches ? Extend::kReached : Extend::kAdvanced;
+}
+
+GlobalPlanner::Extend GlobalPlanner::extend_from(Tree& tree, int near, const GridPoint& target,
+                                                 int& new_id) noexcept {
+  const GridPoint from = tree.index.point(near);
+  const double d = distance(from, target);
+  if (d < min_extension_cells_) return Extend::kTrapped;
+  ++stats_.segment_checks;
+  const double t_hit = map_->first_blocked(from, target);
+  if (t_hit > 1.0) {
+    new_id = add_node(tree, target, near);
+    return new_id >= 0 ? Extend::kReached : Extend::kTrapped;
+  }
+  const double t = t_hit - backoff_cells_ / d;
+  if (t * d < min_extension_cells_) return Extend::kTrapped;
+  new_id = add_node(tree, lerp(from, target, t), near);
+  return new_id >= 0 ? Extend::kAdvanced : Extend::kTrapped;
 }
 
 bool GlobalPlanner::try_join(const Tree& other, const GridPoint& p, int& other_id) noexcept {
@@ -348,6 +388,10 @@ PlanStatus GlobalPlanner::solve(const FootprintMap& map, const core::Point2D& st
     keep_candidate();
   } else {
     sample_cells_ = map.component_cells(comp);
+    // Narrow-passage samples are part of VSS-RRT; the baselines sample as in the paper.
+    narrow_cells_ = options_.kind == PlannerKind::kVssRrt ? map.narrow_cells()
+                                                          : std::span<const std::int32_t>{};
+    sample_component_ = comp;
     rng_.reseed(seed);
     const PlanStatus status = search(termination);
     stats_.iterations_first = stats_.iterations;

@@ -14,6 +14,9 @@
 //    join_candidates nearest nodes (16 by default; 1 is the literal "nearest node" rule, which
 //    needs far more iterations through corridors: see docs/benchmarks.md); the path is read
 //    back through both trees, then shortcut and smoothed (path_smoother.h).
+// Two additions for narrow passages (doors), both measured in docs/benchmarks.md: a blocked
+// extension is retried from the next nearest node (extend_candidates), and half the samples
+// come from the narrow-passage cells (narrow_sample_fraction), where there are any.
 // The fixed-step RRT differs only in the extension (at most σ, dropped when it collides) and
 // in joining (candidates within σ). RRT-Connect extends one tree by σ towards x_rand and then
 // greedily steps the other tree towards the new node.
@@ -80,6 +83,19 @@ struct PlannerOptions {
   /// enters a corridor sees far along it, rarely to the nearest node: more candidates join
   /// the trees through narrow passages in far fewer iterations (bench: Fig. 7 table).
   int join_candidates = 16;
+  /// vss-rrt: when x_near's straight line to x_rand is blocked before it gets anywhere
+  /// (x_new would be under min_extension from x_near), the extension is tried from the next
+  /// nearest nodes, up to this many in all (1: x_near only, the literal rule). In a map of
+  /// rooms most samples lie behind a wall from their nearest node, which sits against that
+  /// wall; the second nearest often sees past it. More than 2 lengthen the café's tail
+  /// (bench: VSS-RRT variants table).
+  int extend_candidates = 2;
+  /// vss-rrt: share of the samples drawn from the map's narrow-passage cells (doors,
+  /// gaps: FootprintMap::narrow_cells) of the query's component instead of all its free cells.
+  /// A door cell is seen from most of the convex room before it, so a sample there puts a
+  /// node in the door, from which the next room is in view. Maps without such cells (the
+  /// café at the robot's footprint) sample as before.
+  double narrow_sample_fraction = 0.5;
   /// Anytime refinement: after the first path, up to this many more searches (within the
   /// termination condition), sampling only the ellipse where a shorter path could pass; the
   /// shortest smoothed path is kept. 0: the first path (the paper's planner).
@@ -110,7 +126,10 @@ struct PlanStats {
   int refine_rounds = 0;              ///< refinement searches run
   int refine_improvements = 0;        ///< ... that shortened the path
   std::int64_t samples = 0;
-  std::int64_t segment_checks = 0;  ///< by the search and the smoother
+  std::int64_t extensions = 0;          ///< extension attempts (samples, connect steps)
+  std::int64_t extensions_blocked = 0;  ///< dropped: blocked before min_extension from x_near
+  std::int64_t extensions_retried = 0;  ///< ... of those saved by another near node
+  std::int64_t segment_checks = 0;      ///< by the search and the smoother
   int start_tree_nodes = 0;
   int goal_tree_nodes = 0;
   bool direct = false;    ///< the direct start–goal segment was free
@@ -170,6 +189,7 @@ class GlobalPlanner {
   int add_node(Tree& tree, const GridPoint& p, int parent) noexcept;
   GridPoint sample() noexcept;
   Extend extend(Tree& tree, const GridPoint& target, int& new_id) noexcept;
+  Extend extend_from(Tree& tree, int near, const GridPoint& target, int& new_id) noexcept;
   bool try_join(const Tree& other, const GridPoint& p, int& other_id) noexcept;
   PlanStatus search(const Termination& t) noexcept;
   PlanStatus search_bidirectional(const Termination& t) noexcept;
@@ -205,6 +225,8 @@ class GlobalPlanner {
   // Per query.
   const FootprintMap* map_ = nullptr;
   std::span<const std::int32_t> sample_cells_;
+  std::span<const std::int32_t> narrow_cells_;
+  std::int32_t sample_component_ = 0;
   GridPoint start_grid_;
   GridPoint goal_grid_;
   double informed_cells_ = 0.0;  // > 0 while refining: samples inside this ellipse

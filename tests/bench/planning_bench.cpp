@@ -110,9 +110,11 @@ bool prepare(BenchMap& m) {
     std::fprintf(stderr, "%s: %s\n", m.name.c_str(), to_string(s));
     return false;
   }
-  std::fprintf(stderr, "%s: %dx%d cells, footprint %.2f m, setup %.2f ms, %d components\n",
+  std::fprintf(stderr,
+               "%s: %dx%d cells, footprint %.2f m, setup %.2f ms, %d components, %zu free cells, "
+               "%zu in narrow passages\n",
                m.name.c_str(), m.grid.width(), m.grid.height(), m.radius_m, ms_since(t0),
-               m.map->component_count());
+               m.map->component_count(), m.map->free_cell_count(), m.map->narrow_cells().size());
   if (m.queries.empty()) m.queries = random_queries(*m.map, 20, 2017);
   std::vector<Query> valid;
   for (const auto& q : m.queries) {
@@ -149,6 +151,8 @@ struct Run {
   double solve_ms = 0.0;
   double iterations = 0.0;
   double checks = 0.0;
+  double extensions = 0.0;
+  double blocked = 0.0;  // extensions dropped: blocked right at x_near
   double raw_m = 0.0;
   double smooth_m = 0.0;
   double ratio = 0.0;     // smoothed / Theta*
@@ -249,6 +253,8 @@ Row run_ours(const BenchMap& m, const std::string& label, const PlannerOptions& 
       r.solve_ms = st.solve_ms;
       r.iterations = static_cast<double>(st.iterations);
       r.checks = static_cast<double>(st.segment_checks);
+      r.extensions = static_cast<double>(st.extensions);
+      r.blocked = static_cast<double>(st.extensions_blocked);
       r.raw_m = st.raw_length_m;
       r.smooth_m = st.smoothed_length_m;
       r.reference = m.theta_m[qi] > 0.0;
@@ -461,6 +467,73 @@ void fig7(const BenchMap& m, int runs, double budget_ms) {
   }
 }
 
+// VSS-RRT's handling of blocked extensions, one row per variant: load-independent counts
+// (iterations, the share of extensions dropped because x_near's line to x_rand is blocked at
+// once) next to the CPU times.
+void variants(const BenchMap& m, int runs, double budget_ms) {
+  std::printf("\n### VSS-RRT variants on %s (%d queries x %d seeds)\n\n", m.name.c_str(),
+              static_cast<int>(m.queries.size()), runs);
+  std::printf(
+      "| extend candidates | narrow samples | NN bucket m | success | <= 50 ms CPU | CPU median ms "
+      "| CPU p99 ms | "
+      "median iterations | p90 iterations | max iterations | extensions dropped (blocked at "
+      "x_near), median share | smoothed / Theta* median, p90 |\n"
+      "|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  struct Cfg {
+    int extend;
+    double narrow;
+    double bucket_m;
+  };
+  const Cfg cfgs[] = {{1, 0.0, 0.5}, {2, 0.0, 0.5}, {1, 0.5, 0.5}, {2, 0.5, 0.5},
+                      {4, 0.5, 0.5}, {2, 0.3, 0.5}, {2, 0.5, 0.25}};
+  const char* pick = std::getenv("PLANNING_BENCH_VARIANT");  // one row only (profiling)
+  int row_index = -1;
+  for (const auto& c : cfgs) {
+    ++row_index;
+    if (pick != nullptr && std::atoi(pick) != row_index) continue;
+    PlannerOptions o;
+    o.extend_candidates = c.extend;
+    o.narrow_sample_fraction = c.narrow;
+    o.nn_bucket_size_m = c.bucket_m;
+    const Row row = run_ours(m, "vss-rrt", o, runs, budget_ms);
+    if (std::getenv("PLANNING_BENCH_TAIL") != nullptr) {  // the slowest runs, for diagnosis
+      std::vector<std::size_t> order(row.runs.size());
+      for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+      std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+        return row.runs[a].iterations > row.runs[b].iterations;
+      });
+      for (std::size_t i = 0; i < std::min<std::size_t>(6, order.size()); ++i) {
+        const auto& r = row.runs[order[i]];
+        std::fprintf(stderr, "  tail: query %zu seed %zu: %.0f iterations, %.2f ms CPU\n",
+                     order[i] / static_cast<std::size_t>(runs),
+                     order[i] % static_cast<std::size_t>(runs) + 1, r.iterations, r.cpu_ms);
+      }
+    }
+    std::vector<double> it;
+    std::vector<double> cpu;
+    std::vector<double> share;
+    std::vector<double> ratio;
+    int ok = 0;
+    int ok50 = 0;
+    for (const auto& r : row.runs) {
+      cpu.push_back(r.cpu_ms);
+      if (!r.ok) continue;
+      ++ok;
+      if (r.cpu_ms <= 50.0) ++ok50;
+      it.push_back(r.iterations);
+      share.push_back(r.extensions > 0.0 ? r.blocked / r.extensions : 0.0);
+      if (r.reference) ratio.push_back(r.ratio);
+    }
+    std::printf("| %d | %.2f | %.2f | %d/%d | %d | %s | %s | %s | %s | %s | %s | %s, %s |\n",
+                c.extend, c.narrow, c.bucket_m, ok, static_cast<int>(row.runs.size()), ok50,
+                fmt(3, quantile(cpu, 0.5)).c_str(), fmt(3, quantile(cpu, 0.99)).c_str(),
+                fmt(0, quantile(it, 0.5)).c_str(), fmt(0, quantile(it, 0.9)).c_str(),
+                fmt(0, quantile(it, 1.0)).c_str(), fmt(3, quantile(share, 0.5)).c_str(),
+                fmt(3, quantile(ratio, 0.5)).c_str(), fmt(3, quantile(ratio, 0.9)).c_str());
+    std::fflush(stdout);
+  }
+}
+
 void replanning(BenchMap& m, int runs, double budget_ms) {
   // For each query: plan, then a 0.5 m box appears on the path halfway along it (as the local
   // costmap would see it: one obstacle point per 0.05 m cell) and the robot, now 1 m further
@@ -540,6 +613,7 @@ int main(int argc, char** argv) {
   int runs = 10;
   double budget_ms = 50.0;
   bool quick = false;
+  bool want_variants = false;
   std::string only;
   std::vector<BenchMap> maps_in;
   for (int i = 1; i < argc; ++i) {
@@ -571,12 +645,14 @@ int main(int argc, char** argv) {
       budget_ms = std::atof(need("--budget-ms").c_str());
     } else if (a == "--quick") {
       quick = true;
+    } else if (a == "--variants") {
+      want_variants = true;
     } else if (a == "--only") {
       only = need("--only");
     } else {
       std::fprintf(stderr,
                    "usage: planning_bench [--map MAP.yaml [--radius M]]... [--runs N] "
-                   "[--budget-ms MS] [--quick] [--only SUBSTRING]\n");
+                   "[--budget-ms MS] [--quick] [--only SUBSTRING] [--variants]\n");
       return 2;
     }
   }
@@ -634,6 +710,10 @@ int main(int argc, char** argv) {
       "(any-angle) and 8-connected A* on the same map and footprint.\n\n",
       runs, budget_ms);
   print_header();
+  if (want_variants) {
+    for (const auto& m : all) variants(m, runs, budget_ms);
+    return 0;
+  }
   for (const auto& m : all) {
     std::fprintf(stderr, "== %s (%zu queries)\n", m.name.c_str(), m.queries.size());
     if (m.queries.empty()) continue;
