@@ -87,6 +87,7 @@ GlobalPlanner::GlobalPlanner(const PlannerOptions& options, const maps::GridGeom
   cand_path_.resize(path_cap);
   raw_world_.resize(path_cap);
   path_world_.resize(path_cap);
+  prev_path_.resize(path_cap);
 }
 
 std::span<const GridPoint> GlobalPlanner::tree_points(int tree) const noexcept {
@@ -312,6 +313,46 @@ void GlobalPlanner::reset_trees(const GridPoint& s, const GridPoint& g) noexcept
   add_node(trees_[1], g, -1);
 }
 
+bool GlobalPlanner::seed_from_previous(int n) noexcept {
+  // prev_path_[0..n) runs from the old start to this goal. The robot's tree: the farthest old
+  // vertex the new start sees, then on along the old path while its edges stay free. The
+  // goal's tree: from the goal backwards while the edges stay free, down to the vertex after
+  // the robot's chain. The new obstacle sits between the two chains.
+  const GridPoint* p = prev_path_.data();
+  int first = -1;
+  for (int i = n - 2; i >= 0 && first < 0; --i) {
+    if (segment_free(start_grid_, p[i])) first = i;
+  }
+  int last_a = 0;  // node id of the end of the robot's chain in tree 0
+  int end_a = -1;  // old index of that end
+  if (first >= 0) {
+    int parent = 0;
+    for (int i = first; i < n - 1; ++i) {
+      if (i > first && !segment_free(p[i - 1], p[i])) break;
+      const int id = add_node(trees_[0], p[i], parent);
+      if (id < 0) return false;
+      ++stats_.reused_nodes;
+      parent = id;
+      last_a = id;
+      end_a = i;
+    }
+    // The whole rest of the old path is free: the robot's chain reaches the goal.
+    if (end_a == n - 2 && segment_free(p[n - 2], goal_grid_)) {
+      build_path(last_a, 0);
+      return true;
+    }
+  }
+  int parent = 0;
+  for (int i = n - 2; i > end_a; --i) {
+    if (!segment_free(p[i + 1], p[i])) break;
+    const int id = add_node(trees_[1], p[i], parent);
+    if (id < 0) return false;
+    ++stats_.reused_nodes;
+    parent = id;
+  }
+  return false;
+}
+
 double GlobalPlanner::smooth_candidate() noexcept {
   const auto t0 = Clock::now();
   const auto raw =
@@ -353,6 +394,8 @@ PlanStatus GlobalPlanner::solve(const FootprintMap& map, const core::Point2D& st
                                 const Termination& termination) noexcept {
   started_ = Clock::now();
   stats_ = PlanStats{};
+  const int reuse = prev_count_;  // set by replan() for this call only
+  prev_count_ = 0;
   raw_count_ = 0;
   path_count_ = 0;
   informed_cells_ = 0.0;
@@ -387,6 +430,13 @@ PlanStatus GlobalPlanner::solve(const FootprintMap& map, const core::Point2D& st
     best = smooth_candidate();
     keep_candidate();
   } else {
+    if (reuse >= 2 && seed_from_previous(reuse)) {
+      // The old path is free again from the robot on (the obstacle left it).
+      stats_.solve_ms = ms_since(started_);
+      best = smooth_candidate();
+      keep_candidate();
+      return finish(map, start, goal, best);
+    }
     sample_cells_ = map.component_cells(comp);
     // Narrow-passage samples are part of VSS-RRT; the baselines sample as in the paper.
     narrow_cells_ = options_.kind == PlannerKind::kVssRrt ? map.narrow_cells()
@@ -436,6 +486,11 @@ PlanStatus GlobalPlanner::solve(const FootprintMap& map, const core::Point2D& st
     stats_.iterations = total_iterations;
   }
 
+  return finish(map, start, goal, best);
+}
+
+PlanStatus GlobalPlanner::finish(const FootprintMap& map, const core::Point2D& start,
+                                 const core::Point2D& goal, double best) noexcept {
   const double res = geometry_.resolution_m;
   stats_.raw_points = raw_count_;
   stats_.raw_length_m =
@@ -462,6 +517,14 @@ PlanStatus GlobalPlanner::replan(FootprintMap& map, const core::Point2D& start,
                                  std::span<const core::Point2D> obstacle_points_m,
                                  std::uint64_t seed, const Termination& termination) noexcept {
   const auto t0 = Clock::now();
+  // The last path, kept for this call when it went to the same goal (solve() clears it).
+  prev_count_ = 0;
+  if (options_.replan_reuse_path && path_count_ >= 2 && map.ready() &&
+      map.geometry() == geometry_ &&
+      distance(path_grid_[static_cast<std::size_t>(path_count_ - 1)], map.to_grid(goal)) < 1e-6) {
+    std::copy(path_grid_.begin(), path_grid_.begin() + path_count_, prev_path_.begin());
+    prev_count_ = path_count_;
+  }
   map.set_overlay(obstacle_points_m);
   const double overlay_ms = ms_since(t0);
   const PlanStatus s = solve(map, start, goal, seed, termination);

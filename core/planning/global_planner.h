@@ -103,6 +103,11 @@ struct PlannerOptions {
   /// Refinement samples inside the ellipse whose major axis is this times the best smoothed
   /// length (raw RRT paths are longer than their smoothing, so 1.0 is too tight); 0: anywhere.
   double refine_ellipse_slack = 1.2;
+  /// replan() to the same goal: the trees start from what is still free of the previous path
+  /// (the robot's tree from the farthest old vertex it sees, onwards while the old edges are
+  /// free; the goal's tree from the goal backwards the same way), so the search only has to
+  /// get around the new obstacle. false: every replan searches from scratch.
+  bool replan_reuse_path = true;
   SmootherOptions smoothing{};
 };
 
@@ -136,6 +141,7 @@ struct PlanStats {
   double solve_ms = 0.0;  ///< the first search, until its raw path
   double smooth_ms = 0.0;
   double overlay_ms = 0.0;  ///< replan(): applying the obstacles and relabelling
+  int reused_nodes = 0;     ///< replan(): old path vertices the trees started with
   double raw_length_m = 0.0;
   double smoothed_length_m = 0.0;
   int raw_points = 0;
@@ -156,7 +162,9 @@ class GlobalPlanner {
 
   /// Replanning for the navigator: lays the obstacles the local costmap sees over the static
   /// map (FootprintMap::set_overlay, replacing the previous overlay), then plans from the new
-  /// start. stats().overlay_ms is the overlay part. Real-time safe (no allocation).
+  /// start. stats().overlay_ms is the overlay part. When the goal is the last path's goal
+  /// (and PlannerOptions::replan_reuse_path), the still-free parts of the last path seed the
+  /// trees (stats().reused_nodes). Real-time safe (no allocation).
   PlanStatus replan(FootprintMap& map, const core::Point2D& start, const core::Point2D& goal,
                     std::span<const core::Point2D> obstacle_points_m, std::uint64_t seed,
                     const Termination& termination) noexcept;
@@ -196,6 +204,12 @@ class GlobalPlanner {
   PlanStatus search_connect(const Termination& t) noexcept;
   void build_path(int start_tree_node, int goal_tree_node) noexcept;  // into cand_raw_
   void reset_trees(const GridPoint& s, const GridPoint& g) noexcept;
+  /// Adds the still-free chains of prev_path_ to the trees; true when they already join
+  /// (the path is in cand_raw_ then).
+  bool seed_from_previous(int n) noexcept;
+  /// The world-frame path and its statistics from the kept result.
+  PlanStatus finish(const FootprintMap& map, const core::Point2D& start,
+                    const core::Point2D& goal, double best) noexcept;
   double smooth_candidate() noexcept;  // cand_raw_ -> cand_path_, returns its length (cells)
   void keep_candidate() noexcept;      // the candidate becomes the result
   bool segment_free(const GridPoint& a, const GridPoint& b) noexcept {
@@ -232,6 +246,8 @@ class GlobalPlanner {
   double informed_cells_ = 0.0;  // > 0 while refining: samples inside this ellipse
   std::chrono::steady_clock::time_point started_;
   bool pool_full_ = false;
+  std::vector<GridPoint> prev_path_;  // replan(): the last path, grid units
+  int prev_count_ = 0;                // > 0 while solve() may reuse it
 };
 
 }  // namespace incline::core::planning

@@ -10,6 +10,8 @@
 //
 //   planning_bench [--map MAP.yaml --radius M]... [--runs N] [--budget-ms MS] [--quick]
 //                  [--only SUBSTRING]   (only the maps whose name contains it; no Fig. 7 then)
+//                  [--variants]   (VSS-RRT's narrow-passage options, one row each, then exit)
+//                  [--replanning] (the replanning section alone, then exit)
 //
 // Prints Markdown tables on stdout (progress on stderr).
 
@@ -534,21 +536,26 @@ void variants(const BenchMap& m, int runs, double budget_ms) {
   }
 }
 
-void replanning(BenchMap& m, int runs, double budget_ms) {
+void replanning(BenchMap& m, int runs, double budget_ms, bool reuse) {
   // For each query: plan, then a 0.5 m box appears on the path halfway along it (as the local
   // costmap would see it: one obstacle point per 0.05 m cell) and the robot, now 1 m further
   // along, asks for a new path. Latency = replan(): overlay + relabel + search + smoothing.
-  std::printf("\n### Replanning latency on %s (obstacle seen -> new path)\n\n", m.name.c_str());
-  GlobalPlanner planner(PlannerOptions{}, m.grid.geometry());
+  std::printf("\n### Replanning latency on %s (obstacle seen -> new path), %s\n\n",
+              m.name.c_str(), reuse ? "reusing the old path" : "from scratch");
+  PlannerOptions options;
+  options.replan_reuse_path = reuse;
+  GlobalPlanner planner(options, m.grid.geometry());
   const Termination term{1'000'000'000,
                          std::chrono::microseconds(static_cast<long>(budget_ms * 1000)), nullptr};
   std::vector<double> total;
   std::vector<double> cpu;
   std::vector<double> overlay_wall;
+  std::vector<double> iterations;
   int ok = 0;
   int tried = 0;
   int blocked_or_invalid = 0;
   for (const auto& q : m.queries) {
+    m.map->clear_overlay();
     if (planner.solve(*m.map, q.start, q.goal, 1, term) != PlanStatus::kOk) continue;
     const std::vector<Point2D> path(planner.path().begin(), planner.path().end());
     double len = 0.0;
@@ -576,6 +583,10 @@ void replanning(BenchMap& m, int runs, double budget_ms) {
         box.push_back({mid.x_m + dx, mid.y_m + dy});
     }
     for (int seed = 1; seed <= runs; ++seed) {
+      // Each replan starts from the original path (the one the box blocks), not the last
+      // replan's, which already goes around it.
+      m.map->clear_overlay();
+      (void)planner.solve(*m.map, q.start, q.goal, 1, term);
       ++tried;
       const double c0 = thread_cpu_ms();
       const auto t0 = Clock::now();
@@ -584,6 +595,7 @@ void replanning(BenchMap& m, int runs, double budget_ms) {
       const double ms = ms_since(t0);
       cpu.push_back(thread_cpu_ms() - c0);
       overlay_wall.push_back(planner.stats().overlay_ms);
+      iterations.push_back(static_cast<double>(planner.stats().iterations));
       if (s == PlanStatus::kOk) {
         ++ok;
         total.push_back(ms);
@@ -598,13 +610,18 @@ void replanning(BenchMap& m, int runs, double budget_ms) {
   std::printf(
       "| replans | new path | unreachable / invalid (answered at once) | no path in budget | "
       "median ms | p99 ms | "
-      "max ms | CPU median ms | CPU p99 ms | median overlay + relabel ms (wall) |\n"
-      "|---|---|---|---|---|---|---|---|---|---|\n");
-  std::printf("| %d | %d | %d | %d | %s | %s | %s | %s | %s | %s |\n", tried, ok,
+      "max ms | CPU median ms | CPU p99 ms | CPU max ms | overlay + relabel ms (wall) median, max "
+      "| iterations median, p99, max |\n"
+      "|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  std::printf("| %d | %d | %d | %d | %s | %s | %s | %s | %s | %s | %s, %s | %s, %s, %s |\n", tried,
+              ok,
               blocked_or_invalid, tried - ok - blocked_or_invalid,
               fmt(3, quantile(total, 0.5)).c_str(), fmt(3, quantile(total, 0.99)).c_str(),
               fmt(3, quantile(total, 1.0)).c_str(), fmt(3, quantile(cpu, 0.5)).c_str(),
-              fmt(3, quantile(cpu, 0.99)).c_str(), fmt(3, quantile(overlay_wall, 0.5)).c_str());
+              fmt(3, quantile(cpu, 0.99)).c_str(), fmt(3, quantile(cpu, 1.0)).c_str(),
+              fmt(3, quantile(overlay_wall, 0.5)).c_str(),
+              fmt(3, quantile(overlay_wall, 1.0)).c_str(), fmt(0, quantile(iterations, 0.5)).c_str(),
+              fmt(0, quantile(iterations, 0.99)).c_str(), fmt(0, quantile(iterations, 1.0)).c_str());
 }
 
 }  // namespace
@@ -614,6 +631,7 @@ int main(int argc, char** argv) {
   double budget_ms = 50.0;
   bool quick = false;
   bool want_variants = false;
+  bool want_replanning = false;
   std::string only;
   std::vector<BenchMap> maps_in;
   for (int i = 1; i < argc; ++i) {
@@ -645,6 +663,8 @@ int main(int argc, char** argv) {
       budget_ms = std::atof(need("--budget-ms").c_str());
     } else if (a == "--quick") {
       quick = true;
+    } else if (a == "--replanning") {
+      want_replanning = true;
     } else if (a == "--variants") {
       want_variants = true;
     } else if (a == "--only") {
@@ -652,7 +672,7 @@ int main(int argc, char** argv) {
     } else {
       std::fprintf(stderr,
                    "usage: planning_bench [--map MAP.yaml [--radius M]]... [--runs N] "
-                   "[--budget-ms MS] [--quick] [--only SUBSTRING] [--variants]\n");
+                   "[--budget-ms MS] [--quick] [--only SUBSTRING] [--variants] [--replanning]\n");
       return 2;
     }
   }
@@ -710,6 +730,11 @@ int main(int argc, char** argv) {
       "(any-angle) and 8-connected A* on the same map and footprint.\n\n",
       runs, budget_ms);
   print_header();
+  if (want_replanning) {  // the replanning section alone, on the café
+    replanning(all.front(), runs, budget_ms, false);
+    replanning(all.front(), runs, budget_ms, true);
+    return 0;
+  }
   if (want_variants) {
     for (const auto& m : all) variants(m, runs, budget_ms);
     return 0;
@@ -740,7 +765,8 @@ int main(int argc, char** argv) {
   }
   if (only.empty()) {  // both on the café map, the first one
     fig7(all.front(), runs, budget_ms);
-    replanning(all.front(), runs, budget_ms);
+    replanning(all.front(), runs, budget_ms, false);
+    replanning(all.front(), runs, budget_ms, true);
   }
   return 0;
 }
