@@ -208,8 +208,8 @@ class GlobalPlanner {
   /// (the path is in cand_raw_ then).
   bool seed_from_previous(int n) noexcept;
   /// The world-frame path and its statistics from the kept result.
-  PlanStatus finish(const FootprintMap& map, const core::Point2D& start,
-                    const core::Point2D& goal, double best) noexcept;
+  PlanStatus finish(const FootprintMap& map, const core::Point2D& start, const core::Point2D& goal,
+                    double best) noexcept;
   double smooth_candidate() noexcept;  // cand_raw_ -> cand_path_, returns its length (cells)
   void keep_candidate() noexcept;      // the candidate becomes the result
   bool segment_free(const GridPoint& a, const GridPoint& b) noexcept {

@@ -540,8 +540,8 @@ void replanning(BenchMap& m, int runs, double budget_ms, bool reuse) {
   // For each query: plan, then a 0.5 m box appears on the path halfway along it (as the local
   // costmap would see it: one obstacle point per 0.05 m cell) and the robot, now 1 m further
   // along, asks for a new path. Latency = replan(): overlay + relabel + search + smoothing.
-  std::printf("\n### Replanning latency on %s (obstacle seen -> new path), %s\n\n",
-              m.name.c_str(), reuse ? "reusing the old path" : "from scratch");
+  std::printf("\n### Replanning latency on %s (obstacle seen -> new path), %s\n\n", m.name.c_str(),
+              reuse ? "reusing the old path" : "from scratch");
   PlannerOptions options;
   options.replan_reuse_path = reuse;
   GlobalPlanner planner(options, m.grid.geometry());
@@ -613,15 +613,14 @@ void replanning(BenchMap& m, int runs, double budget_ms, bool reuse) {
       "max ms | CPU median ms | CPU p99 ms | CPU max ms | overlay + relabel ms (wall) median, max "
       "| iterations median, p99, max |\n"
       "|---|---|---|---|---|---|---|---|---|---|---|---|\n");
-  std::printf("| %d | %d | %d | %d | %s | %s | %s | %s | %s | %s | %s, %s | %s, %s, %s |\n", tried,
-              ok,
-              blocked_or_invalid, tried - ok - blocked_or_invalid,
-              fmt(3, quantile(total, 0.5)).c_str(), fmt(3, quantile(total, 0.99)).c_str(),
-              fmt(3, quantile(total, 1.0)).c_str(), fmt(3, quantile(cpu, 0.5)).c_str(),
-              fmt(3, quantile(cpu, 0.99)).c_str(), fmt(3, quantile(cpu, 1.0)).c_str(),
-              fmt(3, quantile(overlay_wall, 0.5)).c_str(),
-              fmt(3, quantile(overlay_wall, 1.0)).c_str(), fmt(0, quantile(iterations, 0.5)).c_str(),
-              fmt(0, quantile(iterations, 0.99)).c_str(), fmt(0, quantile(iterations, 1.0)).c_str());
+  std::printf(
+      "| %d | %d | %d | %d | %s | %s | %s | %s | %s | %s | %s, %s | %s, %s, %s |\n", tried, ok,
+      blocked_or_invalid, tried - ok - blocked_or_invalid, fmt(3, quantile(total, 0.5)).c_str(),
+      fmt(3, quantile(total, 0.99)).c_str(), fmt(3, quantile(total, 1.0)).c_str(),
+      fmt(3, quantile(cpu, 0.5)).c_str(), fmt(3, quantile(cpu, 0.99)).c_str(),
+      fmt(3, quantile(cpu, 1.0)).c_str(), fmt(3, quantile(overlay_wall, 0.5)).c_str(),
+      fmt(3, quantile(overlay_wall, 1.0)).c_str(), fmt(0, quantile(iterations, 0.5)).c_str(),
+      fmt(0, quantile(iterations, 0.99)).c_str(), fmt(0, quantile(iterations, 1.0)).c_str());
 }
 
 }  // namespace

@@ -53,6 +53,9 @@ TEST(PlannerAllocations, NoneAfterWarmUp) {
       ok += planner.solve(map, q.start, q.goal, i + 1, Termination::iterations(20000)) ==
             PlanStatus::kOk;
     }
+    // A path to the replans' goal first, so that the replans reuse it.
+    ok += planner.solve(map, {1.0, 1.0}, {12.0, 1.0}, 4, Termination::iterations(20000)) ==
+          PlanStatus::kOk;
     ok += planner.replan(map, {2.0, 1.0}, {12.0, 1.0}, box, 5, Termination::iterations(20000)) ==
           PlanStatus::kOk;
     ok += planner.replan(map, {2.0, 1.0}, {12.0, 1.0}, {}, 6, Termination::iterations(20000)) ==
@@ -66,7 +69,7 @@ TEST(PlannerAllocations, NoneAfterWarmUp) {
     EXPECT_EQ(timeout, PlanStatus::kTimeout);
     const auto allocations = counter.allocations();
     EXPECT_EQ(allocations, 0u) << to_string(kind);
-    EXPECT_EQ(ok, static_cast<int>(queries.size()) + 2) << to_string(kind);
+    EXPECT_EQ(ok, static_cast<int>(queries.size()) + 3) << to_string(kind);
   }
 }
 

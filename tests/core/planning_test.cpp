@@ -289,6 +289,34 @@ TEST(FootprintMap, ComponentsFollowTheDoorWidthThreshold) {
   EXPECT_EQ(sum, narrow.free_cell_count());
 }
 
+TEST(FootprintMap, NarrowPassageCellsFollowTheRunLengthThreshold) {
+  // Point robot, a wall at column 30 with a door: a door cell's free run along the wall is
+  // the door's width, bounded by wall cells at both ends. Threshold 3 cells: a 3-cell door
+  // is a narrow passage (its 3 cells exactly), a 4-cell door is not.
+  const auto three = make_map(two_rooms(3), 0.0);
+  const auto cells = three.narrow_cells();
+  ASSERT_EQ(cells.size(), 3u);
+  for (const auto c : cells) {
+    EXPECT_EQ(c % 61, 30);
+    EXPECT_GE(c / 61, 19);
+    EXPECT_LE(c / 61, 21);
+  }
+  EXPECT_TRUE(make_map(two_rooms(4), 0.0).narrow_cells().empty());
+  // The threshold is the option: 4 flags the 4-cell door, 0 turns the cells off.
+  FootprintMap four(FootprintMapOptions{.footprint_radius_m = 0.0, .narrow_passage_cells = 4});
+  ASSERT_EQ(four.set_map(two_rooms(4)), MapStatus::kOk);
+  EXPECT_EQ(four.narrow_cells().size(), 4u);
+  FootprintMap off(FootprintMapOptions{.footprint_radius_m = 0.0, .narrow_passage_cells = 0});
+  ASSERT_EQ(off.set_map(two_rooms(3)), MapStatus::kOk);
+  EXPECT_TRUE(off.narrow_cells().empty());
+  // A gap that is narrow only diagonally (two blocks touching at a corner) is not flagged:
+  // diagonal runs would flag every cell near a room's corner.
+  auto diag = free_grid(20, 20);
+  diag.set(9, 9, maps::cell::kOccupied);
+  diag.set(11, 11, maps::cell::kOccupied);
+  EXPECT_TRUE(make_map(diag, 0.0).narrow_cells().empty());
+}
+
 TEST(FootprintMap, ComponentLabelsMatchAFloodFillReference) {
   // Labels are numbered by their first cell in row-major order; a plain BFS numbering the same
   // way must agree cell for cell, on maps from nearly empty to nearly full.
@@ -569,6 +597,171 @@ TEST_F(PlannerFixture, SameSeedSamePathDifferentSeedDifferentTrees) {
         std::equal(a.tree_points(0).begin(), a.tree_points(0).end(), b.tree_points(0).begin());
     EXPECT_FALSE(same) << to_string(kind);
   }
+}
+
+// ---- narrow passages and replanning ----------------------------------------------------------
+
+// Far-apart queries on a MovingAI map (as the bench draws them), or none without the data.
+std::vector<std::pair<GridPoint, GridPoint>> movingai_queries(const FootprintMap& map, int count) {
+  std::vector<std::pair<GridPoint, GridPoint>> out;
+  const auto cells = map.component_cells(1);
+  const int w = map.geometry().width;
+  Random rng(2017);
+  for (int tries = 0; static_cast<int>(out.size()) < count && tries < 100000; ++tries) {
+    const auto a = cells[rng.below(static_cast<std::uint32_t>(cells.size()))];
+    const auto b = cells[rng.below(static_cast<std::uint32_t>(cells.size()))];
+    const GridPoint ga{(a % w) + 0.5, (a / w) + 0.5};
+    const GridPoint gb{(b % w) + 0.5, (b / w) + 0.5};
+    if (distance(ga, gb) < 25.0 || map.segment_free(ga, gb)) continue;
+    out.emplace_back(ga, gb);
+  }
+  return out;
+}
+
+struct RoomRun {
+  std::int64_t iterations = 0;
+  std::int64_t extensions = 0;
+  std::int64_t blocked = 0;
+  std::int64_t retried = 0;
+  int ok = 0;
+  int runs = 0;
+};
+
+RoomRun run_room(const FootprintMap& map, const PlannerOptions& o) {
+  RoomRun r;
+  GlobalPlanner p(o, map.geometry());
+  for (const auto& [a, b] : movingai_queries(map, 4)) {
+    for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+      ++r.runs;
+      if (p.solve(map, map.to_world(a), map.to_world(b), seed, Termination::iterations(400000)) !=
+          PlanStatus::kOk) {
+        continue;
+      }
+      ++r.ok;
+      r.iterations += p.stats().iterations;
+      r.extensions += p.stats().extensions;
+      r.blocked += p.stats().extensions_blocked;
+      r.retried += p.stats().extensions_retried;
+      // Every tree edge is a free straight segment, whichever node it grew from.
+      for (int t = 0; t < 2; ++t) {
+        const auto pts = p.tree_points(t);
+        const auto par = p.tree_parents(t);
+        for (std::size_t i = 1; i < pts.size(); ++i) {
+          EXPECT_TRUE(map.segment_free(pts[static_cast<std::size_t>(par[i])], pts[i]));
+        }
+      }
+    }
+  }
+  return r;
+}
+
+TEST(Planner, RoomMapDoorsNeedFarFewerIterationsWithRetryAndNarrowSamples) {
+  // room-64-64-8: 64 rooms of 7x7 cells joined by one-cell doors. With the literal rule ~90 %
+  // of extensions are dropped at once (x_near sits against the wall between it and x_rand).
+  const auto path = testing::movingai_path("room-64-64-8.map");
+  if (!std::ifstream(path)) GTEST_SKIP() << "no shared data at " << path;
+  const auto grid = load_movingai_map(path, 0.05);
+  ASSERT_TRUE(grid.ok()) << grid.error();
+  const auto map = make_map(*grid, 0.0);
+  ASSERT_GT(map.narrow_cells().size(), 50u);  // the doors
+
+  PlannerOptions literal;
+  literal.extend_candidates = 1;
+  literal.narrow_sample_fraction = 0.0;
+  const RoomRun lit = run_room(map, literal);
+  const RoomRun def = run_room(map, PlannerOptions{});
+  ASSERT_EQ(lit.runs, 20);
+  EXPECT_EQ(lit.ok, lit.runs);
+  EXPECT_EQ(def.ok, def.runs);
+  // The literal rule never retries and drops most extensions; the defaults retry.
+  EXPECT_EQ(lit.retried, 0);
+  EXPECT_GT(lit.blocked * 10, lit.extensions * 8);
+  EXPECT_GT(def.retried, 0);
+  EXPECT_LT(def.blocked * lit.extensions, lit.blocked * def.extensions);
+  // And need well under half the iterations (bench: median 2,500 against 9,100).
+  EXPECT_LT(def.iterations * 2, lit.iterations)
+      << "defaults " << def.iterations << ", literal " << lit.iterations;
+}
+
+TEST_F(PlannerFixture, NarrowSamplesOnlyWhereTheMapHasThemAndOnlyForVss) {
+  // The fixture's door is 16 cells wide (8 for the footprint): no narrow-passage cells, so
+  // the fraction changes nothing. On a 3-cell door it changes VSS-RRT's trees, never the
+  // fixed-step baselines'.
+  ASSERT_TRUE(map.narrow_cells().empty());
+  const auto same_trees = [](const FootprintMap& m, PlannerKind kind, const Point2D& s,
+                             const Point2D& g) {
+    PlannerOptions a{.kind = kind};
+    a.narrow_sample_fraction = 0.0;
+    PlannerOptions b{.kind = kind};
+    b.narrow_sample_fraction = 0.5;
+    GlobalPlanner pa(a, m.geometry());
+    GlobalPlanner pb(b, m.geometry());
+    EXPECT_EQ(pa.solve(m, s, g, 9, Termination::iterations(100000)), PlanStatus::kOk);
+    EXPECT_EQ(pb.solve(m, s, g, 9, Termination::iterations(100000)), PlanStatus::kOk);
+    return std::equal(pa.tree_points(0).begin(), pa.tree_points(0).end(), pb.tree_points(0).begin(),
+                      pb.tree_points(0).end());
+  };
+  EXPECT_TRUE(same_trees(map, PlannerKind::kVssRrt, {1.0, 1.0}, {5.0, 1.0}));
+  const auto door = make_map(two_rooms(3), 0.0);
+  ASSERT_EQ(door.narrow_cells().size(), 3u);
+  const Point2D s{0.3, 0.2};
+  const Point2D g{2.7, 0.3};
+  EXPECT_FALSE(same_trees(door, PlannerKind::kVssRrt, s, g));
+  EXPECT_TRUE(same_trees(door, PlannerKind::kRrt, s, g));
+  EXPECT_TRUE(same_trees(door, PlannerKind::kRrtConnect, s, g));
+}
+
+TEST_F(PlannerFixture, ReplanToTheSameGoalReusesTheFreePartsOfTheLastPath) {
+  const Point2D s{1.0, 1.0};
+  const Point2D g{5.0, 1.0};
+  const auto term = Termination::iterations(100000);
+  const auto along = [](std::span<const Point2D> path, double f) {  // on the first segment
+    return Point2D{path[0].x_m + f * (path[1].x_m - path[0].x_m),
+                   path[0].y_m + f * (path[1].y_m - path[0].y_m)};
+  };
+  // An obstacle off the path: the old path is still free from the robot on, no search.
+  const std::vector<Point2D> far_box = {{1.0, 3.6}, {1.05, 3.6}, {1.0, 3.65}};
+  for (const bool reuse : {true, false}) {
+    PlannerOptions o;
+    o.replan_reuse_path = reuse;
+    GlobalPlanner p(o, grid.geometry());
+    ASSERT_EQ(p.solve(map, s, g, 1, term), PlanStatus::kOk);
+    ASSERT_GE(p.path().size(), 3u);  // through the door
+    const double old_len = p.stats().smoothed_length_m;
+    const Point2D robot = along(p.path(), 0.5);
+    ASSERT_EQ(p.replan(map, robot, g, far_box, 2, term), PlanStatus::kOk);
+    if (reuse) {
+      EXPECT_GT(p.stats().reused_nodes, 0);
+      EXPECT_EQ(p.stats().iterations, 0);
+      EXPECT_LT(p.stats().smoothed_length_m, old_len);  // the rest of the old path
+    } else {
+      EXPECT_EQ(p.stats().reused_nodes, 0);
+      EXPECT_GT(p.stats().iterations, 0);
+    }
+  }
+  // A box on the old path after the door: the search starts from the free parts of the old
+  // path and the new path avoids the box.
+  GlobalPlanner p(PlannerOptions{}, grid.geometry());
+  ASSERT_EQ(p.solve(map, s, g, 1, term), PlanStatus::kOk);
+  const std::vector<Point2D> old(p.path().begin(), p.path().end());
+  const Point2D mid{0.5 * (old[old.size() - 2].x_m + old.back().x_m),
+                    0.5 * (old[old.size() - 2].y_m + old.back().y_m)};
+  std::vector<Point2D> box;
+  for (double dx = -0.15; dx <= 0.15 + 1e-9; dx += 0.05) {
+    for (double dy = -0.15; dy <= 0.15 + 1e-9; dy += 0.05)
+      box.push_back({mid.x_m + dx, mid.y_m + dy});
+  }
+  const Point2D robot = along(p.path(), 0.5);
+  ASSERT_EQ(p.replan(map, robot, g, box, 3, term), PlanStatus::kOk);
+  EXPECT_GT(p.stats().reused_nodes, 0);
+  const auto path = p.path();
+  for (std::size_t i = 1; i < path.size(); ++i) {
+    EXPECT_TRUE(map.segment_free(map.to_grid(path[i - 1]), map.to_grid(path[i]))) << i;
+  }
+  // Another goal: nothing to reuse.
+  ASSERT_EQ(p.replan(map, robot, {5.0, 3.5}, box, 4, term), PlanStatus::kOk);
+  EXPECT_EQ(p.stats().reused_nodes, 0);
+  map.clear_overlay();
 }
 
 TEST(Planner, RefinementNeverLengthensAndFixesADetour) {
