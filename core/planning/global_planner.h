@@ -73,11 +73,15 @@ enum class PlanStatus : std::uint8_t {
 
 struct PlannerOptions {
   PlannerKind kind = PlannerKind::kVssRrt;
-  double step_m = 1.0;                ///< σ of the fixed-step planners (vss-rrt ignores it)
-  int max_nodes_per_tree = 20000;     ///< node pool of each tree
-  double nn_bucket_size_m = 0.5;      ///< bucket edge of the nearest-neighbour index
-  double obstacle_backoff_m = 0.005;  ///< vss-rrt: x_new stops this far before the obstacle
-  double min_extension_m = 0.05;      ///< shorter extensions are dropped (no progress)
+  double step_m = 1.0;             ///< σ of the fixed-step planners (vss-rrt ignores it)
+  int max_nodes_per_tree = 20000;  ///< node pool of each tree
+  double nn_bucket_size_m = 0.5;   ///< bucket edge of the nearest-neighbour index
+  /// vss-rrt: x_new stops this far before the obstacle (along the segment). Not a hair's
+  /// breadth: a node right against a wall is the nearest node of every sample behind that
+  /// wall and each of their extensions is blocked at once (0.005 m: 90 % of the extensions
+  /// on the room map dropped, 4x the iterations; bench: VSS-RRT variants table).
+  double obstacle_backoff_m = 0.1;
+  double min_extension_m = 0.05;  ///< shorter extensions are dropped (no progress)
   /// vss-rrt, rrt: a new node "sees the other tree" when one of the other tree's
   /// join_candidates nearest nodes is visible from it (1 = the nearest only). A node that
   /// enters a corridor sees far along it, rarely to the nearest node: more candidates join

@@ -434,12 +434,13 @@ void fig7(const BenchMap& m, int runs, double budget_ms) {
     int join;  // join candidates (the other tree's k nearest nodes)
   };
   const int k = PlannerOptions{}.join_candidates;
-  const Cfg cfgs[] = {{PlannerKind::kRrt, 30, 1},        {PlannerKind::kRrt, 40, 1},
-                      {PlannerKind::kRrt, 90, 1},        {PlannerKind::kVssRrt, 0, 1},
-                      {PlannerKind::kRrt, 30, k},        {PlannerKind::kRrt, 40, k},
-                      {PlannerKind::kRrt, 90, k},        {PlannerKind::kVssRrt, 0, k},
-                      {PlannerKind::kRrtConnect, 30, 1}, {PlannerKind::kRrtConnect, 40, 1},
-                      {PlannerKind::kRrtConnect, 90, 1}};
+  // The literal rule (one candidate, uniform samples, x_new a hair before the obstacle), each
+  // change alone, the defaults, and neighbours of the defaults.
+  const Cfg cfgs[] = {{1, 0.0, 0.5, 0.005}, {1, 0.0, 0.5, 0.1},    {2, 0.0, 0.5, 0.005},
+                      {1, 0.5, 0.5, 0.005}, {2, 0.5, 0.5, 0.005},  {2, 0.5, 0.5, 0.1},
+                      {1, 0.5, 0.5, 0.1},   {2, 0.0, 0.5, 0.1},    {4, 0.5, 0.5, 0.1},
+                      {2, 0.3, 0.5, 0.1},   {2, 0.5, 0.5, 0.05},   {2, 0.5, 0.5, 0.2},
+                      {2, 0.5, 0.25, 0.1},  {2, 0.5, 0.5, 0.1, 1}, {2, 0.5, 0.5, 0.1, 3}};
   for (const auto& c : cfgs) {
     PlannerOptions o;
     o.kind = c.kind;
@@ -476,18 +477,21 @@ void variants(const BenchMap& m, int runs, double budget_ms) {
   std::printf("\n### VSS-RRT variants on %s (%d queries x %d seeds)\n\n", m.name.c_str(),
               static_cast<int>(m.queries.size()), runs);
   std::printf(
-      "| extend candidates | narrow samples | NN bucket m | success | <= 50 ms CPU | CPU median ms "
+      "| extend candidates | narrow samples | NN bucket m | backoff m | refine rounds | success | "
+      "<= 50 ms CPU | CPU median ms "
       "| CPU p99 ms | "
       "median iterations | p90 iterations | max iterations | extensions dropped (blocked at "
       "x_near), median share | smoothed / Theta* median, p90 |\n"
-      "|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+      "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   struct Cfg {
     int extend;
     double narrow;
     double bucket_m;
+    double backoff_m = 0.1;
+    int refine = 0;
   };
-  const Cfg cfgs[] = {{1, 0.0, 0.5}, {2, 0.0, 0.5}, {1, 0.5, 0.5}, {2, 0.5, 0.5},
-                      {4, 0.5, 0.5}, {2, 0.3, 0.5}, {2, 0.5, 0.25}};
+  const Cfg cfgs[] = {
+      {2, 0.5, 0.5, 0.1}, {2, 0.5, 0.5, 0.15}, {2, 0.5, 0.5, 0.2}, {1, 0.5, 0.5, 0.1}};
   const char* pick = std::getenv("PLANNING_BENCH_VARIANT");  // one row only (profiling)
   int row_index = -1;
   for (const auto& c : cfgs) {
@@ -497,6 +501,8 @@ void variants(const BenchMap& m, int runs, double budget_ms) {
     o.extend_candidates = c.extend;
     o.narrow_sample_fraction = c.narrow;
     o.nn_bucket_size_m = c.bucket_m;
+    o.obstacle_backoff_m = c.backoff_m;
+    o.refine_rounds = c.refine;
     const Row row = run_ours(m, "vss-rrt", o, runs, budget_ms);
     if (std::getenv("PLANNING_BENCH_TAIL") != nullptr) {  // the slowest runs, for diagnosis
       std::vector<std::size_t> order(row.runs.size());
@@ -526,12 +532,14 @@ void variants(const BenchMap& m, int runs, double budget_ms) {
       share.push_back(r.extensions > 0.0 ? r.blocked / r.extensions : 0.0);
       if (r.reference) ratio.push_back(r.ratio);
     }
-    std::printf("| %d | %.2f | %.2f | %d/%d | %d | %s | %s | %s | %s | %s | %s | %s, %s |\n",
-                c.extend, c.narrow, c.bucket_m, ok, static_cast<int>(row.runs.size()), ok50,
-                fmt(3, quantile(cpu, 0.5)).c_str(), fmt(3, quantile(cpu, 0.99)).c_str(),
-                fmt(0, quantile(it, 0.5)).c_str(), fmt(0, quantile(it, 0.9)).c_str(),
-                fmt(0, quantile(it, 1.0)).c_str(), fmt(3, quantile(share, 0.5)).c_str(),
-                fmt(3, quantile(ratio, 0.5)).c_str(), fmt(3, quantile(ratio, 0.9)).c_str());
+    std::printf(
+        "| %d | %.2f | %.2f | %.3f | %d | %d/%d | %d | %s | %s | %s | %s | %s | %s | %s, %s |\n",
+        c.extend, c.narrow, c.bucket_m, c.backoff_m, c.refine, ok,
+        static_cast<int>(row.runs.size()), ok50, fmt(3, quantile(cpu, 0.5)).c_str(),
+        fmt(3, quantile(cpu, 0.99)).c_str(), fmt(0, quantile(it, 0.5)).c_str(),
+        fmt(0, quantile(it, 0.9)).c_str(), fmt(0, quantile(it, 1.0)).c_str(),
+        fmt(3, quantile(share, 0.5)).c_str(), fmt(3, quantile(ratio, 0.5)).c_str(),
+        fmt(3, quantile(ratio, 0.9)).c_str());
     std::fflush(stdout);
   }
 }

@@ -527,8 +527,11 @@ TEST_F(PlannerFixture, TimeoutIterationLimitNodeLimitAndCancel) {
 
 TEST_F(PlannerFixture, VssFirstExtensionsStopJustBeforeTheWall) {
   // Algorithm 1: the direct segment hits the wall; each tree's first child is the last free
-  // point of l_init seen from its end, just before the wall's footprint.
-  GlobalPlanner p(PlannerOptions{}, grid.geometry());
+  // point of l_init seen from its end, just before the wall's footprint (here a hair before
+  // it: 0.005 m; the default backs off 0.1 m, tested below).
+  PlannerOptions o;
+  o.obstacle_backoff_m = 0.005;
+  GlobalPlanner p(o, grid.geometry());
   const Point2D s{1.0, 1.0};
   const Point2D g{5.0, 1.0};
   ASSERT_EQ(p.solve(map, s, g, 1, Termination::iterations(100000)), PlanStatus::kOk);
@@ -544,6 +547,28 @@ TEST_F(PlannerFixture, VssFirstExtensionsStopJustBeforeTheWall) {
   EXPECT_NEAR(t1[1].v, 20.0, 1e-9);
   EXPECT_NEAR(t1[1].u, 65.1, 1e-6);
   EXPECT_EQ(p.tree_parents(0)[1], 0);
+  // The default: 0.1 m = 2 cells before the entry points.
+  GlobalPlanner d(PlannerOptions{}, grid.geometry());
+  ASSERT_EQ(d.solve(map, s, g, 1, Termination::iterations(100000)), PlanStatus::kOk);
+  EXPECT_NEAR(d.tree_points(0)[1].u, 54.0, 1e-6);
+  EXPECT_NEAR(d.tree_points(1)[1].u, 67.0, 1e-6);
+}
+
+TEST_F(PlannerFixture, VssDropsAnExtensionShorterThanBackoffPlusMinimum) {
+  // From 3.1 cells before the wall's footprint, a 2-cell backoff leaves 1.1 cells (>= the
+  // 1-cell minimum: a node); from 2.9 cells it leaves 0.9 (dropped: no node).
+  for (const double gap : {3.1, 2.9}) {
+    GlobalPlanner p(PlannerOptions{}, grid.geometry());
+    const Point2D s{(56.0 - gap) * 0.05, 1.0};
+    (void)p.solve(map, s, {5.0, 1.0}, 1, Termination::iterations(0));
+    const auto t0 = p.tree_points(0);
+    if (gap > 3.0) {
+      ASSERT_GE(t0.size(), 2u);
+      EXPECT_NEAR(t0[1].u, 54.0, 1e-6);
+    } else {
+      EXPECT_EQ(t0.size(), 1u);
+    }
+  }
 }
 
 TEST_F(PlannerFixture, VssExtensionsConnectStraightToTheSampleOrStopAtTheObstacle) {
