@@ -434,13 +434,12 @@ void fig7(const BenchMap& m, int runs, double budget_ms) {
     int join;  // join candidates (the other tree's k nearest nodes)
   };
   const int k = PlannerOptions{}.join_candidates;
-  // The literal rule (one candidate, uniform samples, x_new a hair before the obstacle), each
-  // change alone, the defaults, and neighbours of the defaults.
-  const Cfg cfgs[] = {{1, 0.0, 0.5, 0.005}, {1, 0.0, 0.5, 0.1},    {2, 0.0, 0.5, 0.005},
-                      {1, 0.5, 0.5, 0.005}, {2, 0.5, 0.5, 0.005},  {2, 0.5, 0.5, 0.1},
-                      {1, 0.5, 0.5, 0.1},   {2, 0.0, 0.5, 0.1},    {4, 0.5, 0.5, 0.1},
-                      {2, 0.3, 0.5, 0.1},   {2, 0.5, 0.5, 0.05},   {2, 0.5, 0.5, 0.2},
-                      {2, 0.5, 0.25, 0.1},  {2, 0.5, 0.5, 0.1, 1}, {2, 0.5, 0.5, 0.1, 3}};
+  const Cfg cfgs[] = {{PlannerKind::kRrt, 30, 1},        {PlannerKind::kRrt, 40, 1},
+                      {PlannerKind::kRrt, 90, 1},        {PlannerKind::kVssRrt, 0, 1},
+                      {PlannerKind::kRrt, 30, k},        {PlannerKind::kRrt, 40, k},
+                      {PlannerKind::kRrt, 90, k},        {PlannerKind::kVssRrt, 0, k},
+                      {PlannerKind::kRrtConnect, 30, 1}, {PlannerKind::kRrtConnect, 40, 1},
+                      {PlannerKind::kRrtConnect, 90, 1}};
   for (const auto& c : cfgs) {
     PlannerOptions o;
     o.kind = c.kind;
@@ -490,8 +489,13 @@ void variants(const BenchMap& m, int runs, double budget_ms) {
     double backoff_m = 0.1;
     int refine = 0;
   };
-  const Cfg cfgs[] = {
-      {2, 0.5, 0.5, 0.1}, {2, 0.5, 0.5, 0.15}, {2, 0.5, 0.5, 0.2}, {1, 0.5, 0.5, 0.1}};
+  // The literal rule (one candidate, uniform samples, x_new a hair before the obstacle), each
+  // change alone, the defaults, and neighbours of the defaults.
+  const Cfg cfgs[] = {{1, 0.0, 0.5, 0.005}, {1, 0.0, 0.5, 0.1},    {2, 0.0, 0.5, 0.005},
+                      {1, 0.5, 0.5, 0.005}, {2, 0.5, 0.5, 0.005},  {2, 0.5, 0.5, 0.1},
+                      {1, 0.5, 0.5, 0.1},   {2, 0.0, 0.5, 0.1},    {4, 0.5, 0.5, 0.1},
+                      {2, 0.3, 0.5, 0.1},   {2, 0.5, 0.5, 0.05},   {2, 0.5, 0.5, 0.2},
+                      {2, 0.5, 0.25, 0.1},  {2, 0.5, 0.5, 0.1, 1}, {2, 0.5, 0.5, 0.1, 3}};
   const char* pick = std::getenv("PLANNING_BENCH_VARIANT");  // one row only (profiling)
   int row_index = -1;
   for (const auto& c : cfgs) {
