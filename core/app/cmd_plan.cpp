@@ -156,7 +156,9 @@ int run_plan_command(const PlanArgs& a) {
     nlohmann::json run = {{"seed", seed},
                           {"status", pl::to_string(status)},
                           {"time_ms", ms},
-                          {"iterations", st.iterations}};
+                          {"iterations", st.iterations},
+                          {"extensions", st.extensions},
+                          {"extensions_blocked", st.extensions_blocked}};
     times.push_back(ms);
     if (status == pl::PlanStatus::kOk) {
       ++ok;

@@ -67,6 +67,9 @@ TEST_F(PlanCliTest, JsonHasTheSpecShape) {
     EXPECT_EQ(run["status"], "ok");
     EXPECT_GE(run["time_ms"].get<double>(), 0.0);
     EXPECT_GE(run["iterations"].get<int>(), 0);
+    // Extensions dropped at once (blocked at x_near) are a subset of all extensions.
+    EXPECT_GE(run["extensions"].get<int>(), run["extensions_blocked"].get<int>());
+    EXPECT_GE(run["extensions_blocked"].get<int>(), 0);
     // Through the door: longer than the straight line, smoothing never lengthens.
     EXPECT_GT(run["smoothed_length_m"].get<double>(), 4.0);
     EXPECT_LE(run["smoothed_length_m"].get<double>(), run["length_m"].get<double>() + 1e-9);
