@@ -14,9 +14,15 @@
 //    join_candidates nearest nodes (16 by default; 1 is the literal "nearest node" rule, which
 //    needs far more iterations through corridors: see docs/benchmarks.md); the path is read
 //    back through both trees, then shortcut and smoothed (path_smoother.h).
-// Two additions for narrow passages (doors), both measured in docs/benchmarks.md: a blocked
-// extension is retried from the next nearest node (extend_candidates), and half the samples
-// come from the narrow-passage cells (narrow_sample_fraction), where there are any.
+// For narrow passages (doors), three changes, each measured in docs/benchmarks.md: x_new
+// stops 0.1 m before the obstacle rather than a hair before it (a node against a wall is the
+// nearest node of every sample behind it, and all those extensions are blocked at once); a
+// blocked extension is retried from the next nearest node (extend_candidates); and half the
+// samples come from the narrow-passage cells (narrow_sample_fraction), where there are any.
+// The literal rule is extend_candidates 1, narrow_sample_fraction 0, obstacle_backoff_m 0.005.
+//
+// Replanning to the same goal starts both trees from the still-free parts of the last path
+// (replan_reuse_path), so the search only has to get around what blocks it.
 // The fixed-step RRT differs only in the extension (at most σ, dropped when it collides) and
 // in joining (candidates within σ). RRT-Connect extends one tree by σ towards x_rand and then
 // greedily steps the other tree towards the new node.
