@@ -12,7 +12,9 @@
 // Also kept here, for the planners: the 4-connected components of the free cells (a segment
 // moves between edge-adjacent cells, so these are exactly the regions a path can join; two
 // points in different components are known unreachable at once) and, per component, the list
-// of its cells (uniform sampling of C_free without rejection).
+// of its cells (uniform sampling of C_free without rejection); and the narrow-passage cells of
+// the static map (doors, gaps: FootprintMapOptions::narrow_passage_cells), which VSS-RRT
+// samples more often.
 //
 // Replanning: set_overlay() adds the obstacle points the local costmap sees on top of the
 // static map, stamping the footprint disk around each (the same test as the distance field:
