@@ -87,6 +87,7 @@ GlobalPlanner::GlobalPlanner(const PlannerOptions& options, const maps::GridGeom
   cand_path_.resize(path_cap);
   raw_world_.resize(path_cap);
   path_world_.resize(path_cap);
+  prev_path_.resize(path_cap);
 }
 
 std::span<const GridPoint> GlobalPlanner::tree_points(int tree) const noexcept {
@@ -131,7 +132,15 @@ GridPoint GlobalPlanner::sample() noexcept {
   const auto n = static_cast<std::uint32_t>(sample_cells_.size());
   GridPoint p;
   for (int attempt = 0; attempt < 16; ++attempt) {
-    const std::int32_t c = sample_cells_[rng_.below(n)];
+    std::int32_t c = sample_cells_[rng_.below(n)];
+    if (!narrow_cells_.empty() && options_.narrow_sample_fraction > 0.0 &&
+        rng_.uniform01() < options_.narrow_sample_fraction) {
+      // A narrow-passage cell, if it lies in this query's component (an overlay may have
+      // blocked it, or it lies elsewhere): otherwise the uniform draw stands.
+      const std::int32_t nc =
+          narrow_cells_[rng_.below(static_cast<std::uint32_t>(narrow_cells_.size()))];
+      if (map_->component(nc % geometry_.width, nc / geometry_.width) == sample_component_) c = nc;
+    }
     const int cx = c % geometry_.width;
     const int cy = c / geometry_.width;
     const double du = rng_.uniform01();
@@ -148,33 +157,65 @@ GridPoint GlobalPlanner::sample() noexcept {
 GlobalPlanner::Extend GlobalPlanner::extend(Tree& tree, const GridPoint& target,
                                             int& new_id) noexcept {
   new_id = -1;
+  ++stats_.extensions;
+  if (options_.kind == PlannerKind::kVssRrt) {
+    // Connect x_near straight to x_rand; on a collision keep the last free point before it.
+    // When that gets nowhere (x_near sits against the obstacle between it and x_rand: in a
+    // map of rooms, most samples lie behind a wall from their nearest node), try the next
+    // nearest nodes, one of which may see past the obstacle (through the door). One k-nearest
+    // query serves them all (its first is the nearest).
+    int ids[NearestIndex::kMaxK];
+    const int k = std::clamp(options_.extend_candidates, 1, NearestIndex::kMaxK);
+    const int n = k == 1 ? ((ids[0] = tree.index.nearest(target)) >= 0 ? 1 : 0)
+                         : tree.index.k_nearest(target, k, ids);
+    if (n == 0) return Extend::kTrapped;
+    // A sample this close to the tree adds nothing (the nearest is within min_extension).
+    if (distance(tree.index.point(ids[0]), target) < min_extension_cells_) return Extend::kTrapped;
+    for (int i = 0; i < n; ++i) {
+      const Extend r = extend_from(tree, ids[i], target, new_id);
+      if (r != Extend::kTrapped) {
+        if (i > 0) ++stats_.extensions_retried;
+        return r;
+      }
+      if (pool_full_) return r;
+    }
+    ++stats_.extensions_blocked;
+    return Extend::kTrapped;
+  }
+
   const int near = tree.index.nearest(target);
   if (near < 0) return Extend::kTrapped;
   const GridPoint from = tree.index.point(near);
   const double d = distance(from, target);
   if (d < min_extension_cells_) return Extend::kTrapped;
 
-  if (options_.kind == PlannerKind::kVssRrt) {
-    // Connect x_near straight to x_rand; on a collision keep the last free point before it.
-    ++stats_.segment_checks;
-    const double t_hit = map_->first_blocked(from, target);
-    if (t_hit > 1.0) {
-      new_id = add_node(tree, target, near);
-      return new_id >= 0 ? Extend::kReached : Extend::kTrapped;
-    }
-    const double t = t_hit - backoff_cells_ / d;
-    if (t * d < min_extension_cells_) return Extend::kTrapped;
-    new_id = add_node(tree, lerp(from, target, t), near);
-    return new_id >= 0 ? Extend::kAdvanced : Extend::kTrapped;
-  }
-
   // Fixed step σ: move at most σ towards the target; drop the extension if it collides.
   const bool reaches = d <= step_cells_;
   const GridPoint to = reaches ? target : lerp(from, target, step_cells_ / d);
-  if (!segment_free(from, to)) return Extend::kTrapped;
+  if (!segment_free(from, to)) {
+    ++stats_.extensions_blocked;
+    return Extend::kTrapped;
+  }
   new_id = add_node(tree, to, near);
   if (new_id < 0) return Extend::kTrapped;
   return reaches ? Extend::kReached : Extend::kAdvanced;
+}
+
+GlobalPlanner::Extend GlobalPlanner::extend_from(Tree& tree, int near, const GridPoint& target,
+                                                 int& new_id) noexcept {
+  const GridPoint from = tree.index.point(near);
+  const double d = distance(from, target);
+  if (d < min_extension_cells_) return Extend::kTrapped;
+  ++stats_.segment_checks;
+  const double t_hit = map_->first_blocked(from, target);
+  if (t_hit > 1.0) {
+    new_id = add_node(tree, target, near);
+    return new_id >= 0 ? Extend::kReached : Extend::kTrapped;
+  }
+  const double t = t_hit - backoff_cells_ / d;
+  if (t * d < min_extension_cells_) return Extend::kTrapped;
+  new_id = add_node(tree, lerp(from, target, t), near);
+  return new_id >= 0 ? Extend::kAdvanced : Extend::kTrapped;
 }
 
 bool GlobalPlanner::try_join(const Tree& other, const GridPoint& p, int& other_id) noexcept {
@@ -272,6 +313,46 @@ void GlobalPlanner::reset_trees(const GridPoint& s, const GridPoint& g) noexcept
   add_node(trees_[1], g, -1);
 }
 
+bool GlobalPlanner::seed_from_previous(int n) noexcept {
+  // prev_path_[0..n) runs from the old start to this goal. The robot's tree: the farthest old
+  // vertex the new start sees, then on along the old path while its edges stay free. The
+  // goal's tree: from the goal backwards while the edges stay free, down to the vertex after
+  // the robot's chain. The new obstacle sits between the two chains.
+  const GridPoint* p = prev_path_.data();
+  int first = -1;
+  for (int i = n - 2; i >= 0 && first < 0; --i) {
+    if (segment_free(start_grid_, p[i])) first = i;
+  }
+  int last_a = 0;  // node id of the end of the robot's chain in tree 0
+  int end_a = -1;  // old index of that end
+  if (first >= 0) {
+    int parent = 0;
+    for (int i = first; i < n - 1; ++i) {
+      if (i > first && !segment_free(p[i - 1], p[i])) break;
+      const int id = add_node(trees_[0], p[i], parent);
+      if (id < 0) return false;
+      ++stats_.reused_nodes;
+      parent = id;
+      last_a = id;
+      end_a = i;
+    }
+    // The whole rest of the old path is free: the robot's chain reaches the goal.
+    if (end_a == n - 2 && segment_free(p[n - 2], goal_grid_)) {
+      build_path(last_a, 0);
+      return true;
+    }
+  }
+  int parent = 0;
+  for (int i = n - 2; i > end_a; --i) {
+    if (!segment_free(p[i + 1], p[i])) break;
+    const int id = add_node(trees_[1], p[i], parent);
+    if (id < 0) return false;
+    ++stats_.reused_nodes;
+    parent = id;
+  }
+  return false;
+}
+
 double GlobalPlanner::smooth_candidate() noexcept {
   const auto t0 = Clock::now();
   const auto raw =
@@ -313,6 +394,8 @@ PlanStatus GlobalPlanner::solve(const FootprintMap& map, const core::Point2D& st
                                 const Termination& termination) noexcept {
   started_ = Clock::now();
   stats_ = PlanStats{};
+  const int reuse = prev_count_;  // set by replan() for this call only
+  prev_count_ = 0;
   raw_count_ = 0;
   path_count_ = 0;
   informed_cells_ = 0.0;
@@ -347,7 +430,18 @@ PlanStatus GlobalPlanner::solve(const FootprintMap& map, const core::Point2D& st
     best = smooth_candidate();
     keep_candidate();
   } else {
+    if (reuse >= 2 && seed_from_previous(reuse)) {
+      // The old path is free again from the robot on (the obstacle left it).
+      stats_.solve_ms = ms_since(started_);
+      best = smooth_candidate();
+      keep_candidate();
+      return finish(map, start, goal, best);
+    }
     sample_cells_ = map.component_cells(comp);
+    // Narrow-passage samples are part of VSS-RRT; the baselines sample as in the paper.
+    narrow_cells_ = options_.kind == PlannerKind::kVssRrt ? map.narrow_cells()
+                                                          : std::span<const std::int32_t>{};
+    sample_component_ = comp;
     rng_.reseed(seed);
     const PlanStatus status = search(termination);
     stats_.iterations_first = stats_.iterations;
@@ -392,6 +486,11 @@ PlanStatus GlobalPlanner::solve(const FootprintMap& map, const core::Point2D& st
     stats_.iterations = total_iterations;
   }
 
+  return finish(map, start, goal, best);
+}
+
+PlanStatus GlobalPlanner::finish(const FootprintMap& map, const core::Point2D& start,
+                                 const core::Point2D& goal, double best) noexcept {
   const double res = geometry_.resolution_m;
   stats_.raw_points = raw_count_;
   stats_.raw_length_m =
@@ -418,6 +517,14 @@ PlanStatus GlobalPlanner::replan(FootprintMap& map, const core::Point2D& start,
                                  std::span<const core::Point2D> obstacle_points_m,
                                  std::uint64_t seed, const Termination& termination) noexcept {
   const auto t0 = Clock::now();
+  // The last path, kept for this call when it went to the same goal (solve() clears it).
+  prev_count_ = 0;
+  if (options_.replan_reuse_path && path_count_ >= 2 && map.ready() &&
+      map.geometry() == geometry_ &&
+      distance(path_grid_[static_cast<std::size_t>(path_count_ - 1)], map.to_grid(goal)) < 1e-6) {
+    std::copy(path_grid_.begin(), path_grid_.begin() + path_count_, prev_path_.begin());
+    prev_count_ = path_count_;
+  }
   map.set_overlay(obstacle_points_m);
   const double overlay_ms = ms_since(t0);
   const PlanStatus s = solve(map, start, goal, seed, termination);

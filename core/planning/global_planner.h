@@ -14,6 +14,15 @@
 //    join_candidates nearest nodes (16 by default; 1 is the literal "nearest node" rule, which
 //    needs far more iterations through corridors: see docs/benchmarks.md); the path is read
 //    back through both trees, then shortcut and smoothed (path_smoother.h).
+// For narrow passages (doors), three changes, each measured in docs/benchmarks.md: x_new
+// stops 0.1 m before the obstacle rather than a hair before it (a node against a wall is the
+// nearest node of every sample behind it, and all those extensions are blocked at once); a
+// blocked extension is retried from the next nearest node (extend_candidates); and half the
+// samples come from the narrow-passage cells (narrow_sample_fraction), where there are any.
+// The literal rule is extend_candidates 1, narrow_sample_fraction 0, obstacle_backoff_m 0.005.
+//
+// Replanning to the same goal starts both trees from the still-free parts of the last path
+// (replan_reuse_path), so the search only has to get around what blocks it.
 // The fixed-step RRT differs only in the extension (at most σ, dropped when it collides) and
 // in joining (candidates within σ). RRT-Connect extends one tree by σ towards x_rand and then
 // greedily steps the other tree towards the new node.
@@ -70,16 +79,33 @@ enum class PlanStatus : std::uint8_t {
 
 struct PlannerOptions {
   PlannerKind kind = PlannerKind::kVssRrt;
-  double step_m = 1.0;                ///< σ of the fixed-step planners (vss-rrt ignores it)
-  int max_nodes_per_tree = 20000;     ///< node pool of each tree
-  double nn_bucket_size_m = 0.5;      ///< bucket edge of the nearest-neighbour index
-  double obstacle_backoff_m = 0.005;  ///< vss-rrt: x_new stops this far before the obstacle
-  double min_extension_m = 0.05;      ///< shorter extensions are dropped (no progress)
+  double step_m = 1.0;             ///< σ of the fixed-step planners (vss-rrt ignores it)
+  int max_nodes_per_tree = 20000;  ///< node pool of each tree
+  double nn_bucket_size_m = 0.5;   ///< bucket edge of the nearest-neighbour index
+  /// vss-rrt: x_new stops this far before the obstacle (along the segment). Not a hair's
+  /// breadth: a node right against a wall is the nearest node of every sample behind that
+  /// wall and each of their extensions is blocked at once (0.005 m: 90 % of the extensions
+  /// on the room map dropped, 4x the iterations; bench: VSS-RRT variants table).
+  double obstacle_backoff_m = 0.1;
+  double min_extension_m = 0.05;  ///< shorter extensions are dropped (no progress)
   /// vss-rrt, rrt: a new node "sees the other tree" when one of the other tree's
   /// join_candidates nearest nodes is visible from it (1 = the nearest only). A node that
   /// enters a corridor sees far along it, rarely to the nearest node: more candidates join
   /// the trees through narrow passages in far fewer iterations (bench: Fig. 7 table).
   int join_candidates = 16;
+  /// vss-rrt: when x_near's straight line to x_rand is blocked before it gets anywhere
+  /// (x_new would be under min_extension from x_near), the extension is tried from the next
+  /// nearest nodes, up to this many in all (1: x_near only, the literal rule). In a map of
+  /// rooms most samples lie behind a wall from their nearest node, which sits against that
+  /// wall; the second nearest often sees past it. More than 2 lengthen the café's tail
+  /// (bench: VSS-RRT variants table).
+  int extend_candidates = 2;
+  /// vss-rrt: share of the samples drawn from the map's narrow-passage cells (doors,
+  /// gaps: FootprintMap::narrow_cells) of the query's component instead of all its free cells.
+  /// A door cell is seen from most of the convex room before it, so a sample there puts a
+  /// node in the door, from which the next room is in view. Maps without such cells (the
+  /// café at the robot's footprint) sample as before.
+  double narrow_sample_fraction = 0.5;
   /// Anytime refinement: after the first path, up to this many more searches (within the
   /// termination condition), sampling only the ellipse where a shorter path could pass; the
   /// shortest smoothed path is kept. 0: the first path (the paper's planner).
@@ -87,6 +113,11 @@ struct PlannerOptions {
   /// Refinement samples inside the ellipse whose major axis is this times the best smoothed
   /// length (raw RRT paths are longer than their smoothing, so 1.0 is too tight); 0: anywhere.
   double refine_ellipse_slack = 1.2;
+  /// replan() to the same goal: the trees start from what is still free of the previous path
+  /// (the robot's tree from the farthest old vertex it sees, onwards while the old edges are
+  /// free; the goal's tree from the goal backwards the same way), so the search only has to
+  /// get around the new obstacle. false: every replan searches from scratch.
+  bool replan_reuse_path = true;
   SmootherOptions smoothing{};
 };
 
@@ -110,13 +141,17 @@ struct PlanStats {
   int refine_rounds = 0;              ///< refinement searches run
   int refine_improvements = 0;        ///< ... that shortened the path
   std::int64_t samples = 0;
-  std::int64_t segment_checks = 0;  ///< by the search and the smoother
+  std::int64_t extensions = 0;          ///< extension attempts (samples, connect steps)
+  std::int64_t extensions_blocked = 0;  ///< dropped: blocked before min_extension from x_near
+  std::int64_t extensions_retried = 0;  ///< ... of those saved by another near node
+  std::int64_t segment_checks = 0;      ///< by the search and the smoother
   int start_tree_nodes = 0;
   int goal_tree_nodes = 0;
   bool direct = false;    ///< the direct start–goal segment was free
   double solve_ms = 0.0;  ///< the first search, until its raw path
   double smooth_ms = 0.0;
   double overlay_ms = 0.0;  ///< replan(): applying the obstacles and relabelling
+  int reused_nodes = 0;     ///< replan(): old path vertices the trees started with
   double raw_length_m = 0.0;
   double smoothed_length_m = 0.0;
   int raw_points = 0;
@@ -137,7 +172,9 @@ class GlobalPlanner {
 
   /// Replanning for the navigator: lays the obstacles the local costmap sees over the static
   /// map (FootprintMap::set_overlay, replacing the previous overlay), then plans from the new
-  /// start. stats().overlay_ms is the overlay part. Real-time safe (no allocation).
+  /// start. stats().overlay_ms is the overlay part. When the goal is the last path's goal
+  /// (and PlannerOptions::replan_reuse_path), the still-free parts of the last path seed the
+  /// trees (stats().reused_nodes). Real-time safe (no allocation).
   PlanStatus replan(FootprintMap& map, const core::Point2D& start, const core::Point2D& goal,
                     std::span<const core::Point2D> obstacle_points_m, std::uint64_t seed,
                     const Termination& termination) noexcept;
@@ -170,12 +207,19 @@ class GlobalPlanner {
   int add_node(Tree& tree, const GridPoint& p, int parent) noexcept;
   GridPoint sample() noexcept;
   Extend extend(Tree& tree, const GridPoint& target, int& new_id) noexcept;
+  Extend extend_from(Tree& tree, int near, const GridPoint& target, int& new_id) noexcept;
   bool try_join(const Tree& other, const GridPoint& p, int& other_id) noexcept;
   PlanStatus search(const Termination& t) noexcept;
   PlanStatus search_bidirectional(const Termination& t) noexcept;
   PlanStatus search_connect(const Termination& t) noexcept;
   void build_path(int start_tree_node, int goal_tree_node) noexcept;  // into cand_raw_
   void reset_trees(const GridPoint& s, const GridPoint& g) noexcept;
+  /// Adds the still-free chains of prev_path_ to the trees; true when they already join
+  /// (the path is in cand_raw_ then).
+  bool seed_from_previous(int n) noexcept;
+  /// The world-frame path and its statistics from the kept result.
+  PlanStatus finish(const FootprintMap& map, const core::Point2D& start, const core::Point2D& goal,
+                    double best) noexcept;
   double smooth_candidate() noexcept;  // cand_raw_ -> cand_path_, returns its length (cells)
   void keep_candidate() noexcept;      // the candidate becomes the result
   bool segment_free(const GridPoint& a, const GridPoint& b) noexcept {
@@ -205,11 +249,15 @@ class GlobalPlanner {
   // Per query.
   const FootprintMap* map_ = nullptr;
   std::span<const std::int32_t> sample_cells_;
+  std::span<const std::int32_t> narrow_cells_;
+  std::int32_t sample_component_ = 0;
   GridPoint start_grid_;
   GridPoint goal_grid_;
   double informed_cells_ = 0.0;  // > 0 while refining: samples inside this ellipse
   std::chrono::steady_clock::time_point started_;
   bool pool_full_ = false;
+  std::vector<GridPoint> prev_path_;  // replan(): the last path, grid units
+  int prev_count_ = 0;                // > 0 while solve() may reuse it
 };
 
 }  // namespace incline::core::planning

@@ -10,6 +10,8 @@
 //
 //   planning_bench [--map MAP.yaml --radius M]... [--runs N] [--budget-ms MS] [--quick]
 //                  [--only SUBSTRING]   (only the maps whose name contains it; no Fig. 7 then)
+//                  [--variants]   (VSS-RRT's narrow-passage options, one row each, then exit)
+//                  [--replanning] (the replanning section alone, then exit)
 //
 // Prints Markdown tables on stdout (progress on stderr).
 
@@ -110,9 +112,11 @@ bool prepare(BenchMap& m) {
     std::fprintf(stderr, "%s: %s\n", m.name.c_str(), to_string(s));
     return false;
   }
-  std::fprintf(stderr, "%s: %dx%d cells, footprint %.2f m, setup %.2f ms, %d components\n",
+  std::fprintf(stderr,
+               "%s: %dx%d cells, footprint %.2f m, setup %.2f ms, %d components, %zu free cells, "
+               "%zu in narrow passages\n",
                m.name.c_str(), m.grid.width(), m.grid.height(), m.radius_m, ms_since(t0),
-               m.map->component_count());
+               m.map->component_count(), m.map->free_cell_count(), m.map->narrow_cells().size());
   if (m.queries.empty()) m.queries = random_queries(*m.map, 20, 2017);
   std::vector<Query> valid;
   for (const auto& q : m.queries) {
@@ -149,6 +153,8 @@ struct Run {
   double solve_ms = 0.0;
   double iterations = 0.0;
   double checks = 0.0;
+  double extensions = 0.0;
+  double blocked = 0.0;  // extensions dropped: blocked right at x_near
   double raw_m = 0.0;
   double smooth_m = 0.0;
   double ratio = 0.0;     // smoothed / Theta*
@@ -249,6 +255,8 @@ Row run_ours(const BenchMap& m, const std::string& label, const PlannerOptions& 
       r.solve_ms = st.solve_ms;
       r.iterations = static_cast<double>(st.iterations);
       r.checks = static_cast<double>(st.segment_checks);
+      r.extensions = static_cast<double>(st.extensions);
+      r.blocked = static_cast<double>(st.extensions_blocked);
       r.raw_m = st.raw_length_m;
       r.smooth_m = st.smoothed_length_m;
       r.reference = m.theta_m[qi] > 0.0;
@@ -461,21 +469,105 @@ void fig7(const BenchMap& m, int runs, double budget_ms) {
   }
 }
 
-void replanning(BenchMap& m, int runs, double budget_ms) {
+// VSS-RRT's handling of blocked extensions, one row per variant: load-independent counts
+// (iterations, the share of extensions dropped because x_near's line to x_rand is blocked at
+// once) next to the CPU times.
+void variants(const BenchMap& m, int runs, double budget_ms) {
+  std::printf("\n### VSS-RRT variants on %s (%d queries x %d seeds)\n\n", m.name.c_str(),
+              static_cast<int>(m.queries.size()), runs);
+  std::printf(
+      "| extend candidates | narrow samples | NN bucket m | backoff m | refine rounds | success | "
+      "<= 50 ms CPU | CPU median ms "
+      "| CPU p99 ms | "
+      "median iterations | p90 iterations | max iterations | extensions dropped (blocked at "
+      "x_near), median share | smoothed / Theta* median, p90 |\n"
+      "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  struct Cfg {
+    int extend;
+    double narrow;
+    double bucket_m;
+    double backoff_m = 0.1;
+    int refine = 0;
+  };
+  // The literal rule (one candidate, uniform samples, x_new a hair before the obstacle), each
+  // change alone, the defaults, and neighbours of the defaults.
+  const Cfg cfgs[] = {{1, 0.0, 0.5, 0.005}, {1, 0.0, 0.5, 0.1},    {2, 0.0, 0.5, 0.005},
+                      {1, 0.5, 0.5, 0.005}, {2, 0.5, 0.5, 0.005},  {2, 0.5, 0.5, 0.1},
+                      {1, 0.5, 0.5, 0.1},   {2, 0.0, 0.5, 0.1},    {4, 0.5, 0.5, 0.1},
+                      {2, 0.3, 0.5, 0.1},   {2, 0.5, 0.5, 0.05},   {2, 0.5, 0.5, 0.2},
+                      {2, 0.5, 0.25, 0.1},  {2, 0.5, 0.5, 0.1, 1}, {2, 0.5, 0.5, 0.1, 3}};
+  const char* pick = std::getenv("PLANNING_BENCH_VARIANT");  // one row only (profiling)
+  int row_index = -1;
+  for (const auto& c : cfgs) {
+    ++row_index;
+    if (pick != nullptr && std::atoi(pick) != row_index) continue;
+    PlannerOptions o;
+    o.extend_candidates = c.extend;
+    o.narrow_sample_fraction = c.narrow;
+    o.nn_bucket_size_m = c.bucket_m;
+    o.obstacle_backoff_m = c.backoff_m;
+    o.refine_rounds = c.refine;
+    const Row row = run_ours(m, "vss-rrt", o, runs, budget_ms);
+    if (std::getenv("PLANNING_BENCH_TAIL") != nullptr) {  // the slowest runs, for diagnosis
+      std::vector<std::size_t> order(row.runs.size());
+      for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+      std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+        return row.runs[a].iterations > row.runs[b].iterations;
+      });
+      for (std::size_t i = 0; i < std::min<std::size_t>(6, order.size()); ++i) {
+        const auto& r = row.runs[order[i]];
+        std::fprintf(stderr, "  tail: query %zu seed %zu: %.0f iterations, %.2f ms CPU\n",
+                     order[i] / static_cast<std::size_t>(runs),
+                     order[i] % static_cast<std::size_t>(runs) + 1, r.iterations, r.cpu_ms);
+      }
+    }
+    std::vector<double> it;
+    std::vector<double> cpu;
+    std::vector<double> share;
+    std::vector<double> ratio;
+    int ok = 0;
+    int ok50 = 0;
+    for (const auto& r : row.runs) {
+      cpu.push_back(r.cpu_ms);
+      if (!r.ok) continue;
+      ++ok;
+      if (r.cpu_ms <= 50.0) ++ok50;
+      it.push_back(r.iterations);
+      share.push_back(r.extensions > 0.0 ? r.blocked / r.extensions : 0.0);
+      if (r.reference) ratio.push_back(r.ratio);
+    }
+    std::printf(
+        "| %d | %.2f | %.2f | %.3f | %d | %d/%d | %d | %s | %s | %s | %s | %s | %s | %s, %s |\n",
+        c.extend, c.narrow, c.bucket_m, c.backoff_m, c.refine, ok,
+        static_cast<int>(row.runs.size()), ok50, fmt(3, quantile(cpu, 0.5)).c_str(),
+        fmt(3, quantile(cpu, 0.99)).c_str(), fmt(0, quantile(it, 0.5)).c_str(),
+        fmt(0, quantile(it, 0.9)).c_str(), fmt(0, quantile(it, 1.0)).c_str(),
+        fmt(3, quantile(share, 0.5)).c_str(), fmt(3, quantile(ratio, 0.5)).c_str(),
+        fmt(3, quantile(ratio, 0.9)).c_str());
+    std::fflush(stdout);
+  }
+}
+
+void replanning(BenchMap& m, int runs, double budget_ms, bool reuse) {
   // For each query: plan, then a 0.5 m box appears on the path halfway along it (as the local
   // costmap would see it: one obstacle point per 0.05 m cell) and the robot, now 1 m further
   // along, asks for a new path. Latency = replan(): overlay + relabel + search + smoothing.
-  std::printf("\n### Replanning latency on %s (obstacle seen -> new path)\n\n", m.name.c_str());
-  GlobalPlanner planner(PlannerOptions{}, m.grid.geometry());
+  std::printf("\n### Replanning latency on %s (obstacle seen -> new path), %s\n\n", m.name.c_str(),
+              reuse ? "reusing the old path" : "from scratch");
+  PlannerOptions options;
+  options.replan_reuse_path = reuse;
+  GlobalPlanner planner(options, m.grid.geometry());
   const Termination term{1'000'000'000,
                          std::chrono::microseconds(static_cast<long>(budget_ms * 1000)), nullptr};
   std::vector<double> total;
   std::vector<double> cpu;
   std::vector<double> overlay_wall;
+  std::vector<double> iterations;
   int ok = 0;
   int tried = 0;
   int blocked_or_invalid = 0;
   for (const auto& q : m.queries) {
+    m.map->clear_overlay();
     if (planner.solve(*m.map, q.start, q.goal, 1, term) != PlanStatus::kOk) continue;
     const std::vector<Point2D> path(planner.path().begin(), planner.path().end());
     double len = 0.0;
@@ -503,6 +595,10 @@ void replanning(BenchMap& m, int runs, double budget_ms) {
         box.push_back({mid.x_m + dx, mid.y_m + dy});
     }
     for (int seed = 1; seed <= runs; ++seed) {
+      // Each replan starts from the original path (the one the box blocks), not the last
+      // replan's, which already goes around it.
+      m.map->clear_overlay();
+      (void)planner.solve(*m.map, q.start, q.goal, 1, term);
       ++tried;
       const double c0 = thread_cpu_ms();
       const auto t0 = Clock::now();
@@ -511,6 +607,7 @@ void replanning(BenchMap& m, int runs, double budget_ms) {
       const double ms = ms_since(t0);
       cpu.push_back(thread_cpu_ms() - c0);
       overlay_wall.push_back(planner.stats().overlay_ms);
+      iterations.push_back(static_cast<double>(planner.stats().iterations));
       if (s == PlanStatus::kOk) {
         ++ok;
         total.push_back(ms);
@@ -525,13 +622,17 @@ void replanning(BenchMap& m, int runs, double budget_ms) {
   std::printf(
       "| replans | new path | unreachable / invalid (answered at once) | no path in budget | "
       "median ms | p99 ms | "
-      "max ms | CPU median ms | CPU p99 ms | median overlay + relabel ms (wall) |\n"
-      "|---|---|---|---|---|---|---|---|---|---|\n");
-  std::printf("| %d | %d | %d | %d | %s | %s | %s | %s | %s | %s |\n", tried, ok,
-              blocked_or_invalid, tried - ok - blocked_or_invalid,
-              fmt(3, quantile(total, 0.5)).c_str(), fmt(3, quantile(total, 0.99)).c_str(),
-              fmt(3, quantile(total, 1.0)).c_str(), fmt(3, quantile(cpu, 0.5)).c_str(),
-              fmt(3, quantile(cpu, 0.99)).c_str(), fmt(3, quantile(overlay_wall, 0.5)).c_str());
+      "max ms | CPU median ms | CPU p99 ms | CPU max ms | overlay + relabel ms (wall) median, max "
+      "| iterations median, p99, max |\n"
+      "|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  std::printf(
+      "| %d | %d | %d | %d | %s | %s | %s | %s | %s | %s | %s, %s | %s, %s, %s |\n", tried, ok,
+      blocked_or_invalid, tried - ok - blocked_or_invalid, fmt(3, quantile(total, 0.5)).c_str(),
+      fmt(3, quantile(total, 0.99)).c_str(), fmt(3, quantile(total, 1.0)).c_str(),
+      fmt(3, quantile(cpu, 0.5)).c_str(), fmt(3, quantile(cpu, 0.99)).c_str(),
+      fmt(3, quantile(cpu, 1.0)).c_str(), fmt(3, quantile(overlay_wall, 0.5)).c_str(),
+      fmt(3, quantile(overlay_wall, 1.0)).c_str(), fmt(0, quantile(iterations, 0.5)).c_str(),
+      fmt(0, quantile(iterations, 0.99)).c_str(), fmt(0, quantile(iterations, 1.0)).c_str());
 }
 
 }  // namespace
@@ -540,6 +641,8 @@ int main(int argc, char** argv) {
   int runs = 10;
   double budget_ms = 50.0;
   bool quick = false;
+  bool want_variants = false;
+  bool want_replanning = false;
   std::string only;
   std::vector<BenchMap> maps_in;
   for (int i = 1; i < argc; ++i) {
@@ -571,12 +674,16 @@ int main(int argc, char** argv) {
       budget_ms = std::atof(need("--budget-ms").c_str());
     } else if (a == "--quick") {
       quick = true;
+    } else if (a == "--replanning") {
+      want_replanning = true;
+    } else if (a == "--variants") {
+      want_variants = true;
     } else if (a == "--only") {
       only = need("--only");
     } else {
       std::fprintf(stderr,
                    "usage: planning_bench [--map MAP.yaml [--radius M]]... [--runs N] "
-                   "[--budget-ms MS] [--quick] [--only SUBSTRING]\n");
+                   "[--budget-ms MS] [--quick] [--only SUBSTRING] [--variants] [--replanning]\n");
       return 2;
     }
   }
@@ -634,6 +741,15 @@ int main(int argc, char** argv) {
       "(any-angle) and 8-connected A* on the same map and footprint.\n\n",
       runs, budget_ms);
   print_header();
+  if (want_replanning) {  // the replanning section alone, on the café
+    replanning(all.front(), runs, budget_ms, false);
+    replanning(all.front(), runs, budget_ms, true);
+    return 0;
+  }
+  if (want_variants) {
+    for (const auto& m : all) variants(m, runs, budget_ms);
+    return 0;
+  }
   for (const auto& m : all) {
     std::fprintf(stderr, "== %s (%zu queries)\n", m.name.c_str(), m.queries.size());
     if (m.queries.empty()) continue;
@@ -660,7 +776,8 @@ int main(int argc, char** argv) {
   }
   if (only.empty()) {  // both on the café map, the first one
     fig7(all.front(), runs, budget_ms);
-    replanning(all.front(), runs, budget_ms);
+    replanning(all.front(), runs, budget_ms, false);
+    replanning(all.front(), runs, budget_ms, true);
   }
   return 0;
 }
