@@ -52,9 +52,10 @@ struct OctreeMapOptions {
   /// its endpoint and would clear it; a margin keeps such surfaces.
   double free_space_margin_m = 0.3;
   /// ... widened to the length the ray runs within one voxel row of height before its endpoint,
-  /// resolution / |sin(elevation)|, when that is between free_space_margin_m and this: a ray
-  /// rising at 5° to a table's underside runs 0.57 m inside the row below it. Flatter rays keep
-  /// the fixed margin (they clear the free space at sensor height). 0 = the fixed margin only.
+  /// resolution / |sin(elevation)|, capped at this: a ray rising at 5° to a table's underside
+  /// runs 0.57 m inside the row below it; flatter rays (3.6° and less) keep the last 0.8 m, so
+  /// a table top 3 cm into its voxel row seen from 2.5 m keeps its near half (a fallback to the
+  /// fixed margin for them cleared it). 0 = the fixed margin only.
   double grazing_margin_max_m = 0.8;
   std::size_t max_points_per_frame = 320 * 240;  ///< scratch sizing (points after decimation)
 

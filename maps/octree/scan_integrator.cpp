@@ -178,8 +178,10 @@ void ScanIntegrator::cast_ray(const double origin[3], const int origin_local[3],
   // Voxels entered at or beyond this distance get no miss (free_space_margin_m).
   double margin = options_.free_space_margin_m;
   const double sin_elevation = std::fabs(static_cast<double>(dir[2]));  // dir is a unit vector
-  if (sin_elevation * options_.grazing_margin_max_m >= resolution_) {
-    margin = std::max(margin, resolution_ / sin_elevation);
+  if (options_.grazing_margin_max_m > 0.0) {
+    margin = std::max(margin, sin_elevation * options_.grazing_margin_max_m >= resolution_
+                                  ? resolution_ / sin_elevation
+                                  : options_.grazing_margin_max_m);
   }
   const double clear_to = end_occupied ? len - margin : len;
   // Walk a linear index into the box instead of the key (one add per step); the loop is

@@ -26,3 +26,6 @@ if(TARGET maps_traverse_cafe_test)
 endif()
 incline_bench(NAME traverse_bench SOURCES ${PROJECT_SOURCE_DIR}/tests/bench/traverse_bench.cpp
               LIBS incline_maps_traverse incline_maps_octree incline_drivers_sim)
+incline_test(NAME maps_traverse_robustness_test
+             SOURCES ${PROJECT_SOURCE_DIR}/tests/maps/traverse_robustness_test.cpp
+             LIBS incline_maps_traverse_eval incline_maps_octree LABELS slow)

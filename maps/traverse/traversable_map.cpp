@@ -93,6 +93,10 @@ constexpr int kInf = std::numeric_limits<int>::max();
 constexpr int kOrtho = 10;  // geodesic distances in tenths of a cell (diagonal 14)
 constexpr int kDiag = 14;
 constexpr int kGroundGap = 2;  // unknown voxels allowed between a ground voxel and free space
+// Overhangs at least this many rows above the ground (0.10 m at 0.05 m) close gaps in their top
+// up to this many cells (0.30 m) from either side.
+constexpr int kOverhangMinRows = 3;
+constexpr int kOverhangFillCells = 6;
 constexpr std::size_t kMinSlopeCells = 20;  // 0.05 m² at 0.05 m
 // The gentlest slope a level band can belong to (at d = 0.05 m one level spans 1.4 m); a 4°
 // ramp's levels are 0.72 m wide.
@@ -333,6 +337,11 @@ Ground analyse_columns(const VoxelColumns& cols, const TraverseOptions& o) {
       g.base_row + static_cast<int>(std::floor(o.max_ground_height_m / r + 1e-6));
   const int face_lo = std::max(0, g.base_row - g.step_rows);
   const int face_hi = std::min(rows - 1, g.max_row + robot_rows);
+  // Per ground column: the row of an overhang (the lowest occupied voxel above observed free
+  // space within robot height) and the ceiling of its observation (the first unknown voxel above
+  // the free run over the ground), for the overhang fill below.
+  std::vector<int> overhang(n, kNoRow);
+  std::vector<int> ceiling(n, kNoRow);
   for (std::size_t i = 0; i < n; ++i) {
     const std::uint8_t* c = cols.column(i);
     if (g.kind[i] == Kind::kGround) {
@@ -346,8 +355,10 @@ Ground analyse_columns(const VoxelColumns& cols, const TraverseOptions& o) {
       for (; z <= top; ++z) {
         if (c[z] == voxel::kOccupied) {
           g.kind[i] = Kind::kObstacle;
+          if (z - g.row[i] >= kOverhangMinRows) overhang[i] = z;
           break;
         }
+        if (c[z] == voxel::kUnknown && ceiling[i] == kNoRow) ceiling[i] = z;
       }
     } else {
       for (int z = face_lo; z <= face_hi; ++z) {
@@ -357,6 +368,44 @@ Ground analyse_columns(const VoxelColumns& cols, const TraverseOptions& o) {
         }
       }
     }
+  }
+  // 4b. Overhang closing. A thin horizontal top that straddles a voxel boundary (a table top at
+  // 0.69-0.72 m) is seen from below only: its hits fall in the row under the boundary, which the
+  // rays passing under the top also cross (most of that voxel is free space), so patches of the
+  // top read free with nothing observed above. A ground column whose observed free space ends
+  // (unknown above) within a row of the height of overhangs on both sides of it, along one of
+  // the four axes within kOverhangFillCells, is under the same top: an obstacle. Both sides, so
+  // that the unobserved shadow behind a top's far edge (one side only) stays floor.
+  {
+    std::vector<std::size_t> closed;
+    for (int y = 0; y < g.h; ++y) {
+      for (int x = 0; x < g.w; ++x) {
+        const std::size_t i = g.at(x, y);
+        if (g.kind[i] != Kind::kGround || ceiling[i] == kNoRow) continue;
+        const auto reaches = [&](int dx, int dy) {
+          for (int k = 1; k <= kOverhangFillCells; ++k) {
+            if (!g.inside(x + k * dx, y + k * dy)) return false;
+            const std::size_t j = g.at(x + k * dx, y + k * dy);
+            if (overhang[j] != kNoRow) return std::abs(overhang[j] - ceiling[i]) <= 1;
+            // Only through columns under the same unobserved ceiling.
+            if (g.kind[j] != Kind::kGround || ceiling[j] == kNoRow ||
+                std::abs(ceiling[j] - ceiling[i]) > 1) {
+              return false;
+            }
+          }
+          return false;
+        };
+        for (std::size_t k = 0; k < kNbr8.size(); k += 2) {  // each axis once (+/- pairs)
+          const int dx = kNbr8[k].dx;
+          const int dy = kNbr8[k].dy;
+          if (reaches(dx, dy) && reaches(-dx, -dy)) {
+            closed.push_back(i);
+            break;
+          }
+        }
+      }
+    }
+    for (std::size_t i : closed) g.kind[i] = Kind::kObstacle;
   }
   // 5. Faces: a cell strictly between a lower and a higher neighbour on opposite sides that
   // differ by more than a step is part of the step's face (a face on a voxel boundary leaves

@@ -210,8 +210,8 @@ TEST(OctreeMap, HitMissClampAndThresholdBothSides) {
 }
 
 // A ray rising at elevation e keeps its misses off the last resolution / sin(e) before its
-// endpoint when that is within grazing_margin_max_m (0.05 / sin(5°) = 0.57 m), the fixed
-// free_space_margin_m otherwise (flat rays, steep rays).
+// endpoint, at least free_space_margin_m (steep rays) and at most grazing_margin_max_m (flat
+// rays): 0.05 / sin(5°) = 0.57 m.
 TEST(OctreeMap, GrazingMarginBothSides) {
   const auto free_at = [](double elevation_deg, double back_m) {
     OctreeMap m;  // defaults: margin 0.3 m, grazing up to 0.8 m
@@ -231,9 +231,13 @@ TEST(OctreeMap, GrazingMarginBothSides) {
   // 5°: 0.57 m protected; cleared beyond.
   EXPECT_FALSE(free_at(5.0, 0.45));
   EXPECT_TRUE(free_at(5.0, 0.75));
-  // 1° (0.05 / sin 1° = 2.9 m > 0.8 m): the fixed 0.3 m only.
-  EXPECT_FALSE(free_at(1.0, 0.2));
-  EXPECT_TRUE(free_at(1.0, 0.45));
+  // 1° (0.05 / sin 1° = 2.9 m > 0.8 m): capped at 0.8 m (a table top 3 cm into its voxel row,
+  // seen from 2.5 m below at 3°, keeps its near part).
+  EXPECT_FALSE(free_at(1.0, 0.45));
+  EXPECT_FALSE(free_at(1.0, 0.75));
+  EXPECT_TRUE(free_at(1.0, 0.95));
+  EXPECT_FALSE(free_at(0.0, 0.75));  // horizontal: the cap too
+  EXPECT_TRUE(free_at(0.0, 0.95));
   // 45° (0.07 m < 0.3 m): the fixed margin.
   EXPECT_FALSE(free_at(45.0, 0.2));
   EXPECT_TRUE(free_at(45.0, 0.45));

@@ -1,0 +1,139 @@
+// Robustness of the traversable map to where surfaces fall in the voxel grid: the café (platform
+// top 0.36 m, 1 cm above the voxel boundary at 0.35 m) mapped from the same rendered frames,
+// the whole scene shifted up or down by 2 cm or tilted by 0.2° (as small SLAM height and pitch
+// errors move it), must give the same classes: the same scores against the world's truth, and
+// the same reasons on the platform top. Labelled slow (the café's frames, five octrees).
+//
+// INCLINE_TRAVERSE_ROBUSTNESS_DIR=dir keeps the five octrees there (for `incline traverse`).
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <numbers>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "drivers/sim/world.h"
+#include "maps/octree/octree_map.h"
+#include "maps/traverse/traversable_map.h"
+#include "maps/traverse/traverse_score.h"
+
+#include "tests/maps/octree_sim_frames.h"
+
+namespace incline::maps {
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+struct Variant {
+  const char* name;
+  double dz_m;
+  double tilt_x_rad;  // about the x axis through the café's centre
+  double tilt_y_rad;  // about the y axis
+};
+
+// Fractions of the known cells of a world rectangle per reason.
+struct ReasonFractions {
+  int known = 0;
+  std::vector<int> count = std::vector<int>(16, 0);
+  [[nodiscard]] double of(CellReason r) const {
+    return known == 0 ? 0.0 : count[static_cast<std::size_t>(r)] / static_cast<double>(known);
+  }
+};
+ReasonFractions reasons(const TraversableMap& t, double x0, double y0, double x1, double y1) {
+  ReasonFractions f;
+  const auto& g = t.grid.geometry();
+  const double r = g.resolution_m;
+  for (double y = y0 + r / 2; y < y1; y += r) {
+    for (double x = x0 + r / 2; x < x1; x += r) {
+      const auto c = g.world_to_cell(x, y);
+      if (!g.contains(c)) continue;
+      const CellReason why = t.reason[g.index(c)];
+      if (why == CellReason::kUnknown) continue;
+      ++f.known;
+      ++f.count[static_cast<std::size_t>(why)];
+    }
+  }
+  return f;
+}
+
+TEST(TraverseRobustness, CafeShiftedOrTiltedKeepsItsClasses) {
+  auto world = drivers::sim::load_world(testing::source_path("config/worlds/cafe.yaml"));
+  ASSERT_TRUE(world) << world.error();
+  const testing::SimRenderer renderer(*world);
+  const auto poses = testing::tour(testing::cafe_route(), 0.10, 0.17);
+  std::vector<testing::SimFrame> frames;
+  frames.reserve(poses.size());
+  for (std::size_t i = 0; i < poses.size(); ++i) frames.push_back(renderer.render(poses[i], 1000 + i));
+
+  const Variant variants[] = {{"as rendered", 0.0, 0.0, 0.0},
+                              {"up 2 cm", 0.02, 0.0, 0.0},
+                              {"down 2 cm", -0.02, 0.0, 0.0},
+                              {"tilted 0.2 deg about x", 0.0, 0.2 * kDeg, 0.0},
+                              {"tilted 0.2 deg about y", 0.0, 0.0, -0.2 * kDeg}};
+  const char* keep = std::getenv("INCLINE_TRAVERSE_ROBUSTNESS_DIR");
+  const TraverseOptions o;
+  std::vector<TraverseScore> scores;
+  std::vector<ReasonFractions> platform;
+  int k = 0;
+  for (const Variant& v : variants) {
+    const Eigen::Vector3f centre(6.5f, 5.0f, 0.0f);
+    const Eigen::Isometry3f shift =
+        Eigen::Translation3f(centre + Eigen::Vector3f(0, 0, static_cast<float>(v.dz_m))) *
+        Eigen::AngleAxisf(static_cast<float>(v.tilt_x_rad), Eigen::Vector3f::UnitX()) *
+        Eigen::AngleAxisf(static_cast<float>(v.tilt_y_rad), Eigen::Vector3f::UnitY()) *
+        Eigen::Translation3f(-centre);
+    OctreeMap map;
+    for (const auto& f : frames) {
+      ASSERT_EQ(map.insert(f.points, shift * f.sensor_in_map).status, InsertStatus::kOk);
+    }
+    if (keep != nullptr) {
+      ASSERT_TRUE(map.save_bt(std::string(keep) + "/cafe_" + std::to_string(k) + ".bt"));
+    }
+    ++k;
+    auto t = build_traversable_map(map.tree(), o);
+    ASSERT_TRUE(t) << t.error();
+    scores.push_back(score_traversable_map(t->grid, *world, o.theta_rad));
+    // The platform top away from its faces and the ramp's and stairs' ends.
+    platform.push_back(reasons(*t, 8.9, 6.4, 12.5, 9.5));
+    const auto& s = scores.back();
+    const auto& p = platform.back();
+    std::printf(
+        "%-24s stairs %.3f ramp %.3f edges %.3f floor %.3f obstacles %.3f | platform top: "
+        "free %.3f slope %.3f step %.3f obstacle %.3f (%d cells)\n",
+        v.name, s.stairs_untraversable.fraction(), s.ramp_traversable.fraction(),
+        s.ramp_edges_occupied.fraction(), s.floor_free.fraction(), s.obstacles_occupied.fraction(),
+        p.of(CellReason::kFree), p.of(CellReason::kSlope), p.of(CellReason::kStep),
+        p.of(CellReason::kObstacle), p.known);
+  }
+  for (std::size_t i = 0; i < scores.size(); ++i) {
+    SCOPED_TRACE(variants[i].name);
+    const auto& s = scores[i];
+    // The targets for every variant.
+    EXPECT_EQ(s.stairs_untraversable.fraction(), 1.0);
+    EXPECT_GE(s.ramp_traversable.fraction(), 0.95);
+    EXPECT_GE(s.ramp_edges_occupied.fraction(), 0.9);
+    EXPECT_GE(s.floor_free.fraction(), 0.98);
+    EXPECT_GE(s.obstacles_occupied.fraction(), 0.95);
+    // ... and the same figures as the scene as rendered, within what a few cells along the
+    // class boundaries move (1-2 % of a class).
+    const auto near = [&](const ClassScore& a, const ClassScore& b) {
+      EXPECT_NEAR(a.fraction(), b.fraction(), 0.02);
+    };
+    near(s.stairs_untraversable, scores[0].stairs_untraversable);
+    near(s.ramp_traversable, scores[0].ramp_traversable);
+    near(s.ramp_edges_occupied, scores[0].ramp_edges_occupied);
+    near(s.floor_free, scores[0].floor_free);
+    near(s.obstacles_occupied, scores[0].obstacles_occupied);
+    // The platform top is one flat surface in every variant: free, no slope, no step streaks.
+    EXPECT_GT(platform[i].known, 3000);
+    EXPECT_GE(platform[i].of(CellReason::kFree), 0.99);
+    EXPECT_LE(platform[i].of(CellReason::kSlope), 0.005);
+    EXPECT_LE(platform[i].of(CellReason::kStep) + platform[i].of(CellReason::kObstacle), 0.01);
+  }
+}
+
+}  // namespace
+}  // namespace incline::maps
