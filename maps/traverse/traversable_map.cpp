@@ -933,11 +933,17 @@ struct Classifier {
         const double uy = b / grad;
         const double run = std::min(d / grad, 1.0);
         for (std::size_t i : members) region[i] = id;
-        // Extend from the region's cells along the fall line.
-        for (int dir = -1; dir <= (is_steep ? 1 : -1); dir += 2) {
+        // Extend from the region's cells along the fall line. Gentle regions are extended uphill too, to the top of the slope (its last layer, in
+        // the row of the surface it climbs to, is invisible to stacks as well: 0.36 m of the
+        // café's ramp when its top lies 3 cm into that row); the part of that extension on the
+        // surface beyond the top is flat ground of the same row, and gets no side edges there.
+        const std::size_t n_core = members.size();
+        std::size_t n_downhill = n_core;
+        for (int dir = -1; dir <= 1; dir += 2) {
+          if (dir > 0) n_downhill = members.size();
           // By index over the cells present when this direction starts: the loop appends to
           // `members`, which would invalidate a range-for's iterators.
-          const std::size_t n_from = members.size();
+          const std::size_t n_from = dir > 0 ? n_core : members.size();
           for (std::size_t k = 0; k < n_from; ++k) {
             const std::size_t i = members[k];
             int x = 0;
@@ -966,18 +972,26 @@ struct Classifier {
         }
         for (std::size_t i : members) mask[i] = 1;
         if (is_steep) continue;
-        // Lateral boundary: a neighbour outside the region across the fall line.
+        // Lateral boundary: a neighbour outside the region across the fall line (for the uphill
+        // extension, one that is not ground of the same surface: a side, not the plateau).
         std::vector<std::size_t> edge;
-        for (std::size_t i : members) {
+        for (std::size_t m_i = 0; m_i < members.size(); ++m_i) {
+          const std::size_t i = members[m_i];
+          const bool uphill_part = m_i >= n_downhill;
           int x = 0;
           int y = 0;
           cell_xy(i, x, y);
           bool lateral = false;
           for (int k = 0; k < 4 && !lateral; ++k) {
             const Nbr& nb = kNbr8[static_cast<std::size_t>(k)];
-            const bool out =
-                !g.inside(x + nb.dx, y + nb.dy) || region[g.at(x + nb.dx, y + nb.dy)] != id;
-            lateral = out && std::abs(nb.dx * ux + nb.dy * uy) < 0.5;
+            if (std::abs(nb.dx * ux + nb.dy * uy) >= 0.5) continue;
+            if (!g.inside(x + nb.dx, y + nb.dy)) {
+              lateral = true;
+              continue;
+            }
+            const std::size_t j = g.at(x + nb.dx, y + nb.dy);
+            if (region[j] == id) continue;
+            lateral = !uphill_part || !g.joined(i, j);
           }
           if (lateral) edge.push_back(i);
         }
