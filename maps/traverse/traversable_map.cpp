@@ -933,10 +933,11 @@ struct Classifier {
         const double uy = b / grad;
         const double run = std::min(d / grad, 1.0);
         for (std::size_t i : members) region[i] = id;
-        // Extend from the region's cells along the fall line. Gentle regions are extended uphill too, to the top of the slope (its last layer, in
-        // the row of the surface it climbs to, is invisible to stacks as well: 0.36 m of the
-        // café's ramp when its top lies 3 cm into that row); the part of that extension on the
-        // surface beyond the top is flat ground of the same row, and gets no side edges there.
+        // Extend from the region's cells along the fall line. Gentle regions are extended uphill
+        // too, to the top of the slope (its last layer, in the row of the surface it climbs to, is
+        // invisible to stacks as well: 0.36 m of the café's ramp when its top lies 3 cm into that
+        // row); the part of that extension on the surface beyond the top is flat ground of the same
+        // row, and gets no side edges there.
         const std::size_t n_core = members.size();
         std::size_t n_downhill = n_core;
         for (int dir = -1; dir <= 1; dir += 2) {

@@ -38,13 +38,19 @@
 //  * The side edges of a slope (the paper: "marked as occupied for safety") are the lateral
 //    boundary of the slope region — the cells whose stacks say "gentle slope", extended
 //    downhill by one layer's run to the foot of the ramp, where the ramp is within one voxel
-//    of the floor and no stack can see it — for slope_edge_band_m.
+//    of the floor and no stack can see it, and uphill by one layer's run to its top, which lies
+//    in the plateau's row (up to a layer's run of ramp, depending on where the plateau falls in
+//    its voxel row) — for slope_edge_band_m. The part of the uphill extension on the plateau
+//    beyond the top is flat ground of the same surface and gets no edges.
 //  * Steep slopes (α ≥ θ) are untraversable, extended by one layer's run downhill and uphill
 //    (their first and last layer are invisible to stacks as well).
 //  * Obstacles: occupied voxels above the ground up to robot_height_m (table tops, overhangs,
-//    walls); a column with occupied voxels and no ground at all (a wall's face, a column) too;
-//    and "ground" more than max_ground_height_m above the floor (the top of the visible part of
-//    a wall, a shelf): the map covers one storey.
+//    walls); a column whose observed free space ends (unknown above) within a row of the height
+//    of overhangs on both sides of it along an axis, within 0.30 m, is under the same top (a
+//    table top straddling a voxel boundary, seen from below, reads free in patches: the rays
+//    passing under it clear the voxel row its hits fall in); a column with occupied voxels and no
+//    ground at all (a wall's face, a column) too; and "ground" more than max_ground_height_m above
+//    the floor (the top of the visible part of a wall, a shelf): the map covers one storey.
 //  * Unknown stays unknown: no ground observed and no obstacle.
 //  * A horizontal surface on a voxel boundary splits between two rows. The floor's two rows are
 //    one floor when the smaller holds >= 5 % of the larger's columns and most of its cells

@@ -409,8 +409,9 @@ TEST(TraverseScenes, RampsOfFourTwelveAndFifteenDegrees) {
 }
 
 // Known gap, kept at the target and disabled so that it shows: the 8° ramp (below theta = 10°
-// by 2°) measures ramp_traversable 0.90 in this hall (the 8° ramp of the voxel-exact test and
-// the café's 4.8° ramp pass); its edges 0.96 and the floor 0.978 meet their bounds.
+// by 2°) measures ramp_traversable 0.915 in this hall (0.904 before slopes were extended uphill)
+// (the 8° ramp of the voxel-exact test and the café's 4.8° ramp pass); its edges 0.96 and the floor
+// 0.978 meet their bounds.
 TEST(TraverseScenes, DISABLED_RampOfEightDegreesIsTraversable) {
   const auto m = ramp_scene(8.0);
   EXPECT_GE(m.score.ramp_traversable.fraction(), 0.95);
@@ -461,7 +462,8 @@ TEST(TraverseScenes, TablesAndDropOffs) {
 
 // Known gap, kept at the target and disabled so that it shows: t2's top (0.69-0.72 m) straddles
 // the voxel rows at 0.70 m; the rays that rise to its underside at a few degrees run in the row
-// below it and clear much of its south half: obstacles_occupied 0.71 (t1 alone passes above).
+// below it and clear much of its south half: obstacles_occupied 0.865 with the capped grazing
+// margin for flat rays and the overhang closing (0.709 without; t1 alone passes above).
 TEST(TraverseScenes, DISABLED_TableTopAcrossAVoxelBoundaryIsOccupied) {
   const auto m = map_world(tables_world(), kTablesRoute);
   EXPECT_GE(m.score.obstacles_occupied.fraction(), 0.95);
