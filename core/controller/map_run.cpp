@@ -14,6 +14,7 @@
 #include "core/controller/control_loop.h"
 #include "core/controller/log_format.h"
 #include "core/controller/map_bundle.h"
+#include "core/controller/mapping_setup.h"
 #include "core/controller/options.h"
 #include "drivers/sim/loopback.h"
 #include "drivers/sim/teleop.h"
@@ -33,38 +34,6 @@ namespace {
 namespace fs = std::filesystem;
 using json = nlohmann::ordered_json;
 constexpr double kNsToS = 1e-9;
-
-/// The control loop's clouds into the octree's hand-off queue. Real-time safe.
-class QueueCloudSink final : public CloudSink {
- public:
-  explicit QueueCloudSink(maps::CloudQueue& q) : q_(q) {}
-  void publish(const drivers::rgbd::PointCloud& cloud, const Eigen::Isometry3f& odom_T_camera,
-               std::int64_t stamp_ns) noexcept override {
-    maps::CloudFrame* f = q_.try_acquire();
-    if (f == nullptr) return;  // the mapper is behind: dropped and counted by the queue
-    const auto n = static_cast<std::uint32_t>(
-        std::min<std::size_t>(static_cast<std::size_t>(cloud.count), f->points.size()));
-    for (std::uint32_t i = 0; i < n; ++i) {
-      const auto& p = cloud.points[i];
-      f->points[i] = {p.x, p.y, p.z};
-    }
-    f->count = n;
-    f->sequence = ++seq_;
-    f->stamp_s = static_cast<double>(stamp_ns) * kNsToS;
-    f->sensor_in_map = odom_T_camera;  // odometry frame; the mapper side corrects it
-    q_.publish(f);
-  }
-
- private:
-  maps::CloudQueue& q_;
-  std::uint64_t seq_ = 0;
-};
-
-Eigen::Isometry3f planar(const Pose2D& p) {
-  return Eigen::Isometry3f(
-      Eigen::Translation3f(static_cast<float>(p.x_m), static_cast<float>(p.y_m), 0.0F) *
-      Eigen::AngleAxisf(static_cast<float>(p.yaw_rad), Eigen::Vector3f::UnitZ()));
-}
 
 /// Interpolated pose from a time-ordered history (clamped at the ends).
 template <class T, class Get>
@@ -255,51 +224,19 @@ Expected<MapRunResult> run_mapping(const drivers::sim::Task& task, const std::st
 
   ControllerOptions o = controller_options(opt.config, Mode::kMapping);
   o.seed = task.seed;
-  auto lo = drivers::sim::LoopbackOptions::for_mapping(task);
-  lo.depth_enabled = true;
-  auto sim_or = drivers::sim::LoopbackSim::create(task.world, lo);
-  if (!sim_or) return Error{sim_or.error()};
-  auto& sim = **sim_or;
+  auto rig = make_mapping_rig(task, o, mc);
+  if (!rig) return Error{rig.error()};
+  const auto& lo = rig->loopback;
+  auto& sim = *rig->sim;
+  auto& ch = *rig->channels;
+  auto& loop = *rig->loop;
+  auto& clouds = *rig->clouds;
 
-  Channels ch(o.channels);
-  ControlDevices dev{&sim.robot().can(), sim.robot().laser_stream(), &sim.robot().depth()};
-  auto loop_or = ControlLoop::create(o, dev, nullptr, ch);
-  if (!loop_or) return Error{loop_or.error()};
-  auto& loop = **loop_or;
+  auto mo = octree_mapper_options(mc, clouds.max_points(), !opt.true_poses);
+  if (!mo) return Error{mo.error()};
+  maps::OctreeMapper mapper(*mo);
 
-  // The map/plan thread's mapping half.
-  const auto info = sim.robot().depth().info();
-  const int dec = std::max(1, o.cloud.decimation);
-  maps::CloudQueueOptions cqo;
-  cqo.slots = static_cast<std::uint32_t>(std::max(2, mc.frame_queue_capacity));
-  cqo.max_points =
-      static_cast<std::uint32_t>(((info.width + dec - 1) / dec) * ((info.height + dec - 1) / dec));
-  maps::CloudQueue clouds(cqo);
-  QueueCloudSink sink(clouds);
-  loop.set_cloud_sink(&sink);
-
-  maps::OctreeMapperOptions mo;
-  mo.map.resolution_m = mc.octree_resolution_m;
-  mo.map.occupancy_threshold = mc.occupancy_threshold;
-  mo.map.prob_hit = mc.prob_hit;
-  mo.map.prob_miss = mc.prob_miss;
-  mo.map.clamp_min = mc.clamp_min;
-  mo.map.clamp_max = mc.clamp_max;
-  mo.map.max_range_m = mc.max_range_m;
-  mo.map.max_points_per_frame = cqo.max_points;
-  mo.keep_keyframes = !opt.true_poses;
-  if (const std::string bad = mo.map.validate(); !bad.empty()) {
-    return Error{"mapping options: " + bad};
-  }
-  maps::OctreeMapper mapper(mo);
-
-  maps::slam2d::Slam2DOptions so;
-  so.laser_in_base = laser_in_base(o.mounts);
-  so.node_min_travel_m = mc.node_min_travel_m;
-  so.node_min_rotation_rad = mc.node_min_rotation_deg * std::numbers::pi / 180.0;
-  so.loop_closure = mc.loop_closure;
-  so.loop_search_radius_m = mc.loop_search_radius_m;
-  so.loop_min_travel_m = mc.loop_min_travel_m;
+  const maps::slam2d::Slam2DOptions so = slam_options(o, mc);
   maps::slam2d::Slam2D slam(so);
   const Pose2D lib = so.laser_in_base;
   const Pose2D base_in_laser = inverse(lib);
@@ -336,10 +273,7 @@ Expected<MapRunResult> run_mapping(const drivers::sim::Task& task, const std::st
   bool have_yaw = false;
   std::uint64_t inserted = 0;
   std::uint64_t skipped = 0;
-  std::uint64_t pitch_skipped = 0;
-  float last_cam_pitch = 0.0F;
   CameraPoseError cam_err;  // online SLAM placement against the truth, per cloud
-  double last_frame_s = -1.0;
   Eigen::Isometry3f last_inserted = Eigen::Isometry3f::Identity();
   double last_insert_s = -1e9;
   bool finished = false;
@@ -352,7 +286,7 @@ Expected<MapRunResult> run_mapping(const drivers::sim::Task& task, const std::st
     if (scan_odom.empty()) return Eigen::Isometry3f::Identity();
     const int i = static_cast<int>(scan_odom.size()) - 1;
     const Pose2D base = compose(compose(anchor, slam.scan_pose(i)), base_in_laser);
-    return planar(compose(base, inverse(scan_odom.back())));
+    return planar_isometry(compose(base, inverse(scan_odom.back())));
   };
 
   exec.arm(lo.start_ns);
@@ -402,21 +336,6 @@ Expected<MapRunResult> run_mapping(const drivers::sim::Task& task, const std::st
     while (maps::CloudFrame* f = clouds.try_pop()) {
       const double t_s = f->stamp_s;
       const std::int64_t t_ns = static_cast<std::int64_t>(std::llround(t_s * 1e9));
-      // The camera's pitch from the base's tilt sensor lags when the base rolls onto or off a
-      // slope; a cloud taken while the pitch changes fast is placed tilted (5° at 3 m is a
-      // 0.26 m step in the floor), so it is left out.
-      const float cam_pitch = std::asin(std::clamp(-f->sensor_in_map.linear()(2, 0), -1.0F, 1.0F));
-      const double pitch_rate =
-          last_frame_s > 0.0 && t_s > last_frame_s
-              ? std::abs(static_cast<double>(cam_pitch - last_cam_pitch)) / (t_s - last_frame_s)
-              : 0.0;
-      last_cam_pitch = cam_pitch;
-      last_frame_s = t_s;
-      if (!opt.true_poses && pitch_rate > opt.max_pitch_rate_radps) {
-        ++pitch_skipped;
-        clouds.release(f);
-        continue;
-      }
       // The truth at the frame's time, with the camera's mount: the --true-poses placement, and
       // the reference the SLAM placement is measured against.
       const Eigen::Isometry3f truth_camera = [&] {
@@ -500,7 +419,7 @@ Expected<MapRunResult> run_mapping(const drivers::sim::Task& task, const std::st
       const auto i = static_cast<std::size_t>(it->second.scan_index);
       const Pose2D base = compose(laser_poses[i], base_in_laser);
       const Eigen::Isometry3f corrected =
-          planar(compose(base, inverse(scan_odom[i]))) * it->second.odom_T_camera;
+          planar_isometry(compose(base, inverse(scan_odom[i]))) * it->second.odom_T_camera;
       kf_err.add(corrected, it->second.truth_camera);
       return corrected;
     });
@@ -513,19 +432,10 @@ Expected<MapRunResult> run_mapping(const drivers::sim::Task& task, const std::st
   const fs::path dir(out_dir);
   if (auto r = mapper.map().save_bt((dir / "octree.bt").string()); !r) return Error{r.error()};
 
-  maps::TraverseOptions tr;
-  tr.method = mc.method == service::TraverseMethod::kHeightmap ? maps::TraverseMethod::kHeightMap
-                                                               : maps::TraverseMethod::kLayers;
-  tr.layers = mc.layers;
-  tr.layer_spacing_m = mc.layer_spacing_m;
-  tr.theta_rad = opt.config.robot.max_climb_slope_deg * std::numbers::pi / 180.0;
-  tr.robot_height_m = opt.config.robot.height_m;
-  tr.footprint_radius_m = opt.config.robot.footprint_radius_m;
-  if (const std::string bad = tr.validate(mc.octree_resolution_m); !bad.empty()) {
-    return Error{"traverse options: " + bad};
-  }
+  auto tr = traverse_options(opt.config);
+  if (!tr) return Error{tr.error()};
   const auto t_tr = std::chrono::steady_clock::now();
-  auto tm = maps::build_traversable_map(mapper.map().tree(), tr);
+  auto tm = maps::build_traversable_map(mapper.map().tree(), *tr);
   if (!tm) return Error{"traversable map: " + tm.error()};
   const double traverse_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_tr).count();
@@ -535,6 +445,24 @@ Expected<MapRunResult> run_mapping(const drivers::sim::Task& task, const std::st
   }
   const Completion comp =
       complete_map(*tm, base_poses, opt.config.robot.footprint_radius_m, opt.max_hole_cells);
+  {
+    // The statistics describe the map as written, after the completion.
+    auto& st = tm->stats;
+    st.cells_free = st.cells_occupied = st.cells_unknown = 0;
+    const auto& geo = tm->grid.geometry();
+    for (int y = 0; y < geo.height; ++y) {
+      for (int x = 0; x < geo.width; ++x) {
+        const maps::CellIndex c{x, y};
+        if (tm->grid.is_unknown(c)) {
+          ++st.cells_unknown;
+        } else if (tm->grid.is_occupied(c)) {
+          ++st.cells_occupied;
+        } else {
+          ++st.cells_free;
+        }
+      }
+    }
+  }
   if (auto r = maps::write_map_dir(*tm, out_dir); !r) return Error{r.error()};
 
   // AMCL's laser map from the SLAM poses, on the traversable map's grid alignment.
@@ -555,6 +483,15 @@ Expected<MapRunResult> run_mapping(const drivers::sim::Task& task, const std::st
   if (auto r = save_ground(g, out_dir); !r) return Error{r.error()};
   if (auto r = write_trajectory((dir / "trajectory.txt").string(), scan_stamps, laser_poses); !r) {
     return Error{r.error()};
+  }
+  {
+    // Loopback evaluation: the simulator's true laser pose at every scan, beside SLAM's.
+    std::vector<Pose2D> true_laser(scan_truth.size());
+    for (std::size_t i = 0; i < scan_truth.size(); ++i) true_laser[i] = compose(scan_truth[i], lib);
+    if (auto r = write_trajectory((dir / "trajectory_truth.txt").string(), scan_stamps, true_laser);
+        !r) {
+      return Error{r.error()};
+    }
   }
 
   // The SLAM's error against the truth (base poses, in the anchored frame: no alignment).
@@ -592,7 +529,6 @@ Expected<MapRunResult> run_mapping(const drivers::sim::Task& task, const std::st
       {"octree",
        {{"frames_inserted", inserted},
         {"frames_skipped", skipped},
-        {"frames_skipped_pitching", pitch_skipped},
         {"frames_dropped", clouds.dropped()},
         {"keyframes_rebuilt", rebuilt},
         {"camera_pose_error_online", cam_err.to_json()},
