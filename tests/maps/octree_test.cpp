@@ -203,8 +203,9 @@ TEST(OctreeMap, HitMissClampAndThresholdBothSides) {
   for (int i = 0; i < 5; ++i) m.insert(one, o);
   n = m.tree().search(1.0, 0.0, 0.0);
   EXPECT_NEAR(n->getOccupancy(), 0.9, 1e-5);  // clamped
-  // A voxel crossed by a ray is a miss: prob_miss 0.4 once.
-  const auto* f = m.tree().search(0.5, 0.0, 0.0);
+  // A voxel crossed by a ray (beyond the free-space margin: this flat ray keeps its last
+  // 0.8 m) is a miss: prob_miss 0.4 once.
+  const auto* f = m.tree().search(0.15, 0.0, 0.0);
   ASSERT_NE(f, nullptr);
   EXPECT_LT(f->getOccupancy(), 0.5);
 }
