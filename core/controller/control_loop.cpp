@@ -257,8 +257,11 @@ void ControlLoop::stage_amcl(const rt::CycleInfo&) noexcept {
   if (have_scan_) {
     const OdomSample os = odom_at(scan_->stamp_ns + o_.scan_time_offset_ns);
     const bool standstill = !moving(base_->state());
+    // Held while replanning, the robot may be blocked by a scan its (wrong) pose cannot
+    // explain — a kidnap: standstill updates let the filter check itself, as when localizing.
     const bool localizing = navigator_->state() == navigator::MissionState::kLocalizing ||
-                            navigator_->state() == navigator::MissionState::kIdle;
+                            navigator_->state() == navigator::MissionState::kIdle ||
+                            navigator_->state() == navigator::MissionState::kReplanning;
     const bool force = standstill && localizing && standstill_left_ > 0;
     const AmclUpdateResult r = amcl_->update(os.odom, *scan_, force);
     if (r.status == AmclUpdateStatus::kUpdated) {
@@ -351,7 +354,12 @@ void ControlLoop::stage_navigator(const rt::CycleInfo&) noexcept {
     in.plan_result = result;
   }
   in.safety_stopped = safety_out_.state != safety::SafetyState::kRunning;
+  const navigator::MissionState before = navigator_->state();
   nav_out_ = navigator_->step(in);
+  if (navigator_->state() == navigator::MissionState::kReplanning &&
+      before != navigator::MissionState::kReplanning) {
+    standstill_left_ = std::max(standstill_left_, o_.standstill_updates);
+  }
   if (nav_out_.has_plan_request) {
     PlanRequestMsg& msg = *request_msg_;
     msg.request = nav_out_.plan_request;
@@ -417,6 +425,7 @@ void ControlLoop::stage_band(const rt::CycleInfo& c) noexcept {
       follow(nav_out_.path_id, nav_out_.goal, dt_s);
       break;
     case navigator::LocalCommand::kRotate:
+      local_->reset_keep_clear();  // lost or localizing: the gap is not to be trusted
       if (local_path_id_ != 0) {
         local_->clear();
         local_path_id_ = 0;
@@ -432,6 +441,18 @@ void ControlLoop::stage_band(const rt::CycleInfo& c) noexcept {
       requested_ = {};
       local_report_ = {navigator::LocalStatus::kIdle, 0};
       break;
+  }
+  // Moving obstacles: yield to (or back away from) a person closing in, also while stopped
+  // for a replan, as long as a mission is under way.
+  const auto st = navigator_->state();
+  if (nav_out_.command != navigator::LocalCommand::kRotate &&
+      (st == navigator::MissionState::kFollowing || st == navigator::MissionState::kReplanning ||
+       st == navigator::MissionState::kPlanning)) {
+    const VelocityCommand current{safety_out_.command.v_mps, safety_out_.command.w_radps};
+    const KeepClearOutput k =
+        local_->keep_clear(static_cast<double>(now_ns_) * kNsToS, pose_,
+                           {requested_.v_mps, requested_.w_radps}, current, *clearance_, dt_s);
+    requested_ = {k.cmd.linear_mps, k.cmd.angular_radps};
   }
 }
 

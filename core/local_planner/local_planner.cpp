@@ -20,7 +20,13 @@ Expected<void> LocalPlanner::init(const LocalPlannerOptions& o) {
       !(c.max_slope_rad > 0.0) || !(c.slope_speed_factor > 0.0 && c.slope_speed_factor <= 1.0)) {
     return Error{"band controller: lookahead, clearances or slope options out of range"};
   }
+  KeepClearOptions k = o.keep_clear;
+  k.robot_radius_m = o.band.robot_radius_m;
+  k.accel_mps2 = c.max_accel_mps2;
+  k.decel_mps2 = c.emergency_decel_mps2;
+  if (auto r = keep_clear_.init(k); !r) return r;
   o_ = o;
+  o_.keep_clear = k;
   control_.set_options(c);
   clear();
   return {};

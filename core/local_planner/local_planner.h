@@ -17,12 +17,16 @@
 #include "core/local_planner/band_controller.h"
 #include "core/local_planner/clearance.h"
 #include "core/local_planner/elastic_band.h"
+#include "core/local_planner/keep_clear.h"
 
 namespace incline::core {
 
 struct LocalPlannerOptions {
   ElasticBandOptions band;
   BandControllerOptions control;
+  /// Its robot_radius_m, accel_mps2 and decel_mps2 are taken from `band` and `control` by
+  /// init() (one footprint, one set of limits).
+  KeepClearOptions keep_clear;
 };
 
 enum class LocalPlannerStatus {
@@ -64,6 +68,16 @@ class LocalPlanner {
   LocalPlannerOutput step(const Pose2D& robot, const VelocityCommand& current,
                           const ClearanceMap& clearance, double pitch_rad, double dt_s) noexcept;
 
+  /// The moving-obstacle filter (keep_clear.h) on whatever command the robot is about to
+  /// send (the band's, or a stop while the navigator replans). Real-time safe.
+  KeepClearOutput keep_clear(double now_s, const Pose2D& robot, const VelocityCommand& requested,
+                             const VelocityCommand& current, const ClearanceMap& clearance,
+                             double dt_s) noexcept {
+    return keep_clear_.step(now_s, robot, requested, current, clearance, dt_s);
+  }
+  /// Forgets the filter's history (after a relocalization the gap jumps). Real-time safe.
+  void reset_keep_clear() noexcept { keep_clear_.reset(); }
+
   [[nodiscard]] const ElasticBand& band() const noexcept { return band_; }
   [[nodiscard]] const LocalPlannerOptions& options() const noexcept { return o_; }
 
@@ -71,6 +85,7 @@ class LocalPlanner {
   LocalPlannerOptions o_;
   ElasticBand band_;
   BandController control_;
+  KeepClear keep_clear_;
   std::optional<double> goal_yaw_;
   bool has_plan_ = false;
   bool plan_invalid_ = false;

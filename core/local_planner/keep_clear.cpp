@@ -1,0 +1,143 @@
+#include "core/local_planner/keep_clear.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace incline::core {
+
+Expected<void> KeepClear::init(const KeepClearOptions& o) {
+  auto pos = [](double v) { return std::isfinite(v) && v > 0.0; };
+  if (!pos(o.robot_radius_m)) return Error{"keep_clear: robot_radius_m must be > 0"};
+  if (!pos(o.watch_gap_m)) return Error{"keep_clear: watch_gap_m must be > 0"};
+  if (!pos(o.approach_speed_mps)) return Error{"keep_clear: approach_speed_mps must be > 0"};
+  if (!pos(o.rate_window_s)) return Error{"keep_clear: rate_window_s must be > 0"};
+  if (!pos(o.yield_time_s)) return Error{"keep_clear: yield_time_s must be > 0"};
+  if (!(std::isfinite(o.back_off_gap_m) && o.back_off_gap_m >= 0.0 &&
+        o.back_off_gap_m < o.watch_gap_m)) {
+    return Error{"keep_clear: back_off_gap_m must be in [0, watch_gap_m)"};
+  }
+  if (!pos(o.back_off_speed_mps)) return Error{"keep_clear: back_off_speed_mps must be > 0"};
+  if (!(std::isfinite(o.hold_s) && o.hold_s >= 0.0)) {
+    return Error{"keep_clear: hold_s must be >= 0"};
+  }
+  if (!(std::isfinite(o.min_alignment) && o.min_alignment >= 0.0 && o.min_alignment <= 1.0)) {
+    return Error{"keep_clear: min_alignment must be in [0, 1]"};
+  }
+  if (!pos(o.room_m) || !pos(o.accel_mps2) || !pos(o.decel_mps2) || !pos(o.gradient_step_m)) {
+    return Error{"keep_clear: room_m, accel_mps2, decel_mps2 and gradient_step_m must be > 0"};
+  }
+  o_ = o;
+  reset();
+  return {};
+}
+
+void KeepClear::reset() noexcept {
+  head_ = 0;
+  count_ = 0;
+  own_closed_m_ = 0.0;
+  approached_ = false;
+  last_approach_s_ = 0.0;
+}
+
+KeepClearOutput KeepClear::step(double now_s, const Pose2D& robot, const VelocityCommand& req,
+                                const VelocityCommand& cur, const ClearanceMap& c,
+                                double dt_s) noexcept {
+  KeepClearOutput out;
+  out.cmd = req;
+  out.time_to_contact_s = std::numeric_limits<double>::infinity();
+  if (!o_.enabled || !std::isfinite(now_s) || !std::isfinite(robot.x_m) ||
+      !std::isfinite(robot.y_m) || !std::isfinite(robot.yaw_rad)) {
+    return out;
+  }
+  if (!(dt_s > 0.0) || !std::isfinite(dt_s)) dt_s = 0.0;
+  const double x = robot.x_m;
+  const double y = robot.y_m;
+  const double gap = c.clearance_m(x, y) - o_.robot_radius_m;
+  out.gap_m = gap;
+
+  // Escape direction: the clearance gradient (towards more free space).
+  const double h = o_.gradient_step_m;
+  const double gx = c.clearance_m(x + h, y) - c.clearance_m(x - h, y);
+  const double gy = c.clearance_m(x, y + h) - c.clearance_m(x, y - h);
+  const double gn = std::hypot(gx, gy);
+  const double hx = std::cos(robot.yaw_rad);
+  const double hy = std::sin(robot.yaw_rad);
+  // cos(heading, escape): > 0 driving forwards opens the gap.
+  const double along = gn > 1e-9 ? (gx * hx + gy * hy) / gn : 0.0;
+  // The part of the gap's change the robot's own motion explains (closing > 0).
+  own_closed_m_ += -cur.linear_mps * along * dt_s;
+
+  // A new sample; the oldest one inside the window gives the closing speed.
+  if (count_ > 0 && now_s < hist_[(head_ + kHistory - 1) % kHistory].t_s) reset();  // time jump
+  hist_[head_] = {now_s, gap, own_closed_m_};
+  head_ = (head_ + 1) % kHistory;
+  count_ = std::min(count_ + 1, kHistory);
+  const Sample* old = nullptr;
+  for (std::size_t k = count_; k > 1; --k) {  // oldest first
+    const Sample& s = hist_[(head_ + kHistory - k) % kHistory];
+    if (now_s - s.t_s <= o_.rate_window_s + 1e-9) {
+      old = &s;
+      break;
+    }
+  }
+  double closing = 0.0;
+  double total = 0.0;
+  if (old != nullptr && now_s - old->t_s >= 0.5 * o_.rate_window_s) {
+    const double span = now_s - old->t_s;
+    total = (old->gap_m - gap) / span;
+    closing = total - (own_closed_m_ - old->own_closed_m) / span;
+  }
+  out.closing_speed_mps = closing;
+  if (total > 1e-6) out.time_to_contact_s = std::max(0.0, gap) / total;
+
+  if (gap < o_.watch_gap_m && closing > o_.approach_speed_mps) {
+    approached_ = true;
+    last_approach_s_ = now_s;
+  }
+  if (!approached_ || now_s - last_approach_s_ > o_.hold_s) return out;
+
+  // Yielding: whatever was asked, do not close in on the obstacle; back away when close.
+  VelocityCommand want = req;
+  out.state = KeepClearState::kYielding;
+  const double dir = along >= 0.0 ? 1.0 : -1.0;  // forwards or in reverse opens the gap
+  bool backing = false;
+  if (gap < o_.back_off_gap_m && std::fabs(along) >= o_.min_alignment) {
+    const double ahead = c.clearance_m(x + dir * o_.room_m * hx, y + dir * o_.room_m * hy) -
+                         o_.robot_radius_m;
+    if (ahead > gap) {
+      want = {dir * o_.back_off_speed_mps, 0.0};
+      out.state = KeepClearState::kBackingOff;
+      backing = true;
+    }
+  }
+  if (!backing && (out.time_to_contact_s < o_.yield_time_s || gap < o_.back_off_gap_m) &&
+      want.linear_mps * along < 0.0) {
+    want.linear_mps = 0.0;  // the requested motion closes the gap: hold
+  }
+  // Within the base's acceleration limits.
+  const bool slowing = std::fabs(want.linear_mps) < std::fabs(cur.linear_mps) ||
+                       want.linear_mps * cur.linear_mps < 0.0;
+  const double dv = (slowing ? o_.decel_mps2 : o_.accel_mps2) * dt_s;
+  out.cmd.linear_mps = std::clamp(want.linear_mps, cur.linear_mps - dv, cur.linear_mps + dv);
+  out.cmd.angular_radps = want.angular_radps;
+  if (backing) {
+    const double dw = o_.decel_mps2 * dt_s;
+    out.cmd.angular_radps = std::clamp(0.0, cur.angular_radps - dw, cur.angular_radps + dw);
+  }
+  return out;
+}
+
+const char* to_string(KeepClearState s) noexcept {
+  switch (s) {
+    case KeepClearState::kClear:
+      return "clear";
+    case KeepClearState::kYielding:
+      return "yielding";
+    case KeepClearState::kBackingOff:
+      return "backing_off";
+  }
+  return "unknown";
+}
+
+}  // namespace incline::core

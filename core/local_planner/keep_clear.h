@@ -1,0 +1,95 @@
+#pragma once
+// Keeping clear of moving obstacles (a person walking into the robot's way or into the robot).
+// The elastic band and its controller see the costmap as it is now: a person crossing the
+// path is an obstacle that the band bends around or breaks on, and the robot stops — but a
+// stopped robot is still hit by a person who keeps walking. This filter sits after the band
+// (or the navigator's stop) and watches the gap between the footprint and the nearest
+// obstacle:
+//   - it estimates how fast the obstacle itself closes in: the fall of the gap over a short
+//     window less the part the robot's own motion explains (its speed along the clearance
+//     gradient), so static obstacles the robot drives past do not count;
+//   - an obstacle closing faster than approach_speed_mps within watch_gap_m is approaching;
+//     while it is (and hold_s after), the robot yields: when the time to contact is below
+//     yield_time_s it no longer drives towards the obstacle (decelerating at decel_mps2);
+//   - when the gap is below back_off_gap_m it backs away along its heading (forwards or in
+//     reverse, whichever opens the gap) at back_off_speed_mps, if the heading points away
+//     from the obstacle well enough (min_alignment) and there is room to do so.
+// Memory is a fixed array; step() is real-time safe.
+
+#include <array>
+#include <cstdint>
+
+#include "core/common/expected.h"
+#include "core/common/pose2d.h"
+#include "core/local_planner/band_controller.h"
+#include "core/local_planner/clearance.h"
+
+namespace incline::core {
+
+struct KeepClearOptions {
+  bool enabled = true;
+  double robot_radius_m = 0.32;      ///< circular footprint
+  double watch_gap_m = 0.8;          ///< obstacles farther than this (edge to edge) are ignored
+  double approach_speed_mps = 0.3;   ///< obstacle's own closing speed that counts as approaching
+  double rate_window_s = 0.3;        ///< the closing speed is measured over this window
+  double yield_time_s = 1.2;         ///< time to contact below which the robot stops closing in
+  double back_off_gap_m = 0.2;       ///< gap below which the robot backs away
+  double back_off_speed_mps = 0.25;  ///< backing-off speed (within the base's reverse limit)
+  double hold_s = 0.6;               ///< the yield lasts this long after the last approach seen
+  double min_alignment = 0.3;        ///< |cos(heading, escape direction)| needed to back off
+  double room_m = 0.15;              ///< backing off needs this much more gap at this distance
+  double accel_mps2 = 0.5;
+  double decel_mps2 = 2.0;
+  double gradient_step_m = 0.05;  ///< finite differences of the clearance
+};
+
+enum class KeepClearState : std::uint8_t {
+  kClear,       ///< nothing approaching: the command passes unchanged
+  kYielding,    ///< an obstacle approaches: no motion towards it
+  kBackingOff,  ///< an obstacle approaches and is close: moving away from it
+};
+
+struct KeepClearOutput {
+  VelocityCommand cmd;
+  KeepClearState state = KeepClearState::kClear;
+  double gap_m = 0.0;               ///< footprint to the nearest obstacle
+  double closing_speed_mps = 0.0;   ///< the obstacle's own closing speed (window estimate)
+  double time_to_contact_s = 0.0;   ///< gap / total closing speed (inf when not closing)
+};
+
+class KeepClear {
+ public:
+  /// Checks the options. Not real-time safe (the error text). Errors name the option.
+  Expected<void> init(const KeepClearOptions& options);
+  /// Forgets the history (a new mission, a relocalization: the gap jumps). Real-time safe.
+  void reset() noexcept;
+
+  /// One cycle: `requested` is what the band (or the navigator) wants, `current` the velocity
+  /// now, `now_s` a monotonic time, `dt_s` the cycle period. Real-time safe.
+  KeepClearOutput step(double now_s, const Pose2D& robot, const VelocityCommand& requested,
+                       const VelocityCommand& current, const ClearanceMap& clearance,
+                       double dt_s) noexcept;
+
+  [[nodiscard]] const KeepClearOptions& options() const noexcept { return o_; }
+
+  static constexpr std::size_t kHistory = 128;  ///< samples kept (window / period must fit)
+
+ private:
+  struct Sample {
+    double t_s = 0.0;
+    double gap_m = 0.0;
+    double own_closed_m = 0.0;  // cumulative closing explained by the robot's own motion
+  };
+
+  KeepClearOptions o_;
+  std::array<Sample, kHistory> hist_{};
+  std::size_t head_ = 0;  // next slot
+  std::size_t count_ = 0;
+  double own_closed_m_ = 0.0;
+  bool approached_ = false;
+  double last_approach_s_ = 0.0;
+};
+
+[[nodiscard]] const char* to_string(KeepClearState s) noexcept;
+
+}  // namespace incline::core
