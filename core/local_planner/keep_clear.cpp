@@ -24,6 +24,10 @@ Expected<void> KeepClear::init(const KeepClearOptions& o) {
   if (!(std::isfinite(o.min_alignment) && o.min_alignment >= 0.0 && o.min_alignment <= 1.0)) {
     return Error{"keep_clear: min_alignment must be in [0, 1]"};
   }
+  if (!(std::isfinite(o.escape_gap_m) && o.escape_gap_m < o.back_off_gap_m)) {
+    return Error{"keep_clear: escape_gap_m must be finite and below back_off_gap_m"};
+  }
+  if (!pos(o.escape_speed_mps)) return Error{"keep_clear: escape_speed_mps must be > 0"};
   if (!pos(o.room_m) || !pos(o.accel_mps2) || !pos(o.decel_mps2) || !pos(o.gradient_step_m)) {
     return Error{"keep_clear: room_m, accel_mps2, decel_mps2 and gradient_step_m must be > 0"};
   }
@@ -95,23 +99,32 @@ KeepClearOutput KeepClear::step(double now_s, const Pose2D& robot, const Velocit
     approached_ = true;
     last_approach_s_ = now_s;
   }
-  if (!approached_ || now_s - last_approach_s_ > o_.hold_s) return out;
-
-  // Yielding: whatever was asked, do not close in on the obstacle; back away when close.
-  VelocityCommand want = req;
-  out.state = KeepClearState::kYielding;
   const double dir = along >= 0.0 ? 1.0 : -1.0;  // forwards or in reverse opens the gap
-  bool backing = false;
-  if (gap < o_.back_off_gap_m && std::fabs(along) >= o_.min_alignment) {
+  auto room = [&]() {
     const double ahead = c.clearance_m(x + dir * o_.room_m * hx, y + dir * o_.room_m * hy) -
                          o_.robot_radius_m;
-    if (ahead > gap) {
+    return std::fabs(along) >= o_.min_alignment && ahead > gap;
+  };
+  const bool yielding = approached_ && now_s - last_approach_s_ <= o_.hold_s;
+  const bool held = req.linear_mps == 0.0 && req.angular_radps == 0.0;
+  VelocityCommand want = req;
+  bool backing = false;
+  if (yielding) {
+    // Whatever was asked, do not close in on the obstacle; back away when close.
+    out.state = KeepClearState::kYielding;
+    if (gap < o_.back_off_gap_m && room()) {
       want = {dir * o_.back_off_speed_mps, 0.0};
       out.state = KeepClearState::kBackingOff;
       backing = true;
     }
+  } else if (held && gap < o_.escape_gap_m && room()) {
+    want = {dir * o_.escape_speed_mps, 0.0};
+    out.state = KeepClearState::kEscaping;
+    backing = true;
+  } else {
+    return out;
   }
-  if (!backing && (out.time_to_contact_s < o_.yield_time_s || gap < o_.back_off_gap_m) &&
+  if (!backing && yielding && (out.time_to_contact_s < o_.yield_time_s || gap < o_.back_off_gap_m) &&
       want.linear_mps * along < 0.0) {
     want.linear_mps = 0.0;  // the requested motion closes the gap: hold
   }
@@ -136,6 +149,8 @@ const char* to_string(KeepClearState s) noexcept {
       return "yielding";
     case KeepClearState::kBackingOff:
       return "backing_off";
+    case KeepClearState::kEscaping:
+      return "escaping";
   }
   return "unknown";
 }

@@ -13,7 +13,9 @@
 //     yield_time_s it no longer drives towards the obstacle (decelerating at decel_mps2);
 //   - when the gap is below back_off_gap_m it backs away along its heading (forwards or in
 //     reverse, whichever opens the gap) at back_off_speed_mps, if the heading points away
-//     from the obstacle well enough (min_alignment) and there is room to do so.
+//     from the obstacle well enough (min_alignment) and there is room to do so;
+//   - held (zero command) with the footprint on an obstacle of the costmap, it creeps out the
+//     same way (escape_gap_m): the band cannot start from inside an obstacle.
 // Memory is a fixed array; step() is real-time safe.
 
 #include <array>
@@ -38,6 +40,11 @@ struct KeepClearOptions {
   double hold_s = 0.6;               ///< the yield lasts this long after the last approach seen
   double min_alignment = 0.3;        ///< |cos(heading, escape direction)| needed to back off
   double room_m = 0.15;              ///< backing off needs this much more gap at this distance
+  /// Held (a zero command) with a gap below this — the costmap puts the footprint on an
+  /// obstacle, so the band cannot start (after a relocalization, or pushed by a person) — the
+  /// robot creeps out along its heading at escape_speed_mps, whatever approaches or not.
+  double escape_gap_m = 0.03;
+  double escape_speed_mps = 0.1;
   double accel_mps2 = 0.5;
   double decel_mps2 = 2.0;
   double gradient_step_m = 0.05;  ///< finite differences of the clearance
@@ -47,6 +54,7 @@ enum class KeepClearState : std::uint8_t {
   kClear,       ///< nothing approaching: the command passes unchanged
   kYielding,    ///< an obstacle approaches: no motion towards it
   kBackingOff,  ///< an obstacle approaches and is close: moving away from it
+  kEscaping,    ///< held on an obstacle: creeping out of it
 };
 
 struct KeepClearOutput {
