@@ -253,9 +253,12 @@ void ControlLoop::stage_odometry(const rt::CycleInfo&) noexcept {
 // ---- amcl -------------------------------------------------------------------------------
 
 void ControlLoop::stage_amcl(const rt::CycleInfo&) noexcept {
+  loc_correction_xy_m_ = 0.0;
+  loc_correction_yaw_rad_ = 0.0;
   if (!amcl_ || !have_odom_) return;
   if (have_scan_) {
     const OdomSample os = odom_at(scan_->stamp_ns + o_.scan_time_offset_ns);
+    const Pose2D predicted = amcl_->pose_at(os.odom);
     const bool standstill = !moving(base_->state());
     // Held while replanning, the robot may be blocked by a scan its (wrong) pose cannot
     // explain — a kidnap: standstill updates let the filter check itself, as when localizing.
@@ -266,6 +269,9 @@ void ControlLoop::stage_amcl(const rt::CycleInfo&) noexcept {
     const AmclUpdateResult r = amcl_->update(os.odom, *scan_, force);
     if (r.status == AmclUpdateStatus::kUpdated) {
       ++counters_.amcl_updates;
+      const Pose2D& e = amcl_->estimate().pose;
+      loc_correction_xy_m_ = std::hypot(e.x_m - predicted.x_m, e.y_m - predicted.y_m);
+      loc_correction_yaw_rad_ = angle_diff(e.yaw_rad, predicted.yaw_rad);
       if (force) {
         ++counters_.amcl_forced;
         --standstill_left_;
@@ -346,6 +352,8 @@ void ControlLoop::stage_navigator(const rt::CycleInfo&) noexcept {
           ? navigator::LocalizationHealth::kLost
           : navigator::LocalizationHealth::kOk;
   in.localization.stamp_ns = loc_stamp_ns_;
+  in.localization.correction_xy_m = loc_correction_xy_m_;
+  in.localization.correction_yaw_rad = loc_correction_yaw_rad_;
   in.local = local_report_;
   navigator::PlanResult result;
   if (ch_.plan_results.try_pop(result)) {
@@ -359,6 +367,12 @@ void ControlLoop::stage_navigator(const rt::CycleInfo&) noexcept {
   if (navigator_->state() == navigator::MissionState::kReplanning &&
       before != navigator::MissionState::kReplanning) {
     standstill_left_ = std::max(standstill_left_, o_.standstill_updates);
+  }
+  // Localization lost, and found again: the laser marks inserted meanwhile sit where the wrong
+  // pose put them (phantom obstacles around the robot); forget them, the next scans re-mark.
+  if ((navigator_->state() == navigator::MissionState::kRecovering) !=
+      (before == navigator::MissionState::kRecovering)) {
+    costmap_->clear_obstacles();
   }
   if (nav_out_.has_plan_request) {
     PlanRequestMsg& msg = *request_msg_;

@@ -205,6 +205,8 @@ class ControlLoop {
   double z_m_ = 0.0;
   Pose2D pose_;
   std::int64_t loc_stamp_ns_ = 0;
+  double loc_correction_xy_m_ = 0.0;  // this cycle's filter correction (navigator input)
+  double loc_correction_yaw_rad_ = 0.0;
   int standstill_left_ = 0;
   navigator::NavigatorOutput nav_out_;
   navigator::LocalReport local_report_;

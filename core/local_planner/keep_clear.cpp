@@ -101,8 +101,8 @@ KeepClearOutput KeepClear::step(double now_s, const Pose2D& robot, const Velocit
   }
   const double dir = along >= 0.0 ? 1.0 : -1.0;  // forwards or in reverse opens the gap
   auto room = [&]() {
-    const double ahead = c.clearance_m(x + dir * o_.room_m * hx, y + dir * o_.room_m * hy) -
-                         o_.robot_radius_m;
+    const double ahead =
+        c.clearance_m(x + dir * o_.room_m * hx, y + dir * o_.room_m * hy) - o_.robot_radius_m;
     return std::fabs(along) >= o_.min_alignment && ahead > gap;
   };
   const bool yielding = approached_ && now_s - last_approach_s_ <= o_.hold_s;
@@ -124,7 +124,8 @@ KeepClearOutput KeepClear::step(double now_s, const Pose2D& robot, const Velocit
   } else {
     return out;
   }
-  if (!backing && yielding && (out.time_to_contact_s < o_.yield_time_s || gap < o_.back_off_gap_m) &&
+  if (!backing && yielding &&
+      (out.time_to_contact_s < o_.yield_time_s || gap < o_.back_off_gap_m) &&
       want.linear_mps * along < 0.0) {
     want.linear_mps = 0.0;  // the requested motion closes the gap: hold
   }

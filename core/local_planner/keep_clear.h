@@ -60,9 +60,9 @@ enum class KeepClearState : std::uint8_t {
 struct KeepClearOutput {
   VelocityCommand cmd;
   KeepClearState state = KeepClearState::kClear;
-  double gap_m = 0.0;               ///< footprint to the nearest obstacle
-  double closing_speed_mps = 0.0;   ///< the obstacle's own closing speed (window estimate)
-  double time_to_contact_s = 0.0;   ///< gap / total closing speed (inf when not closing)
+  double gap_m = 0.0;              ///< footprint to the nearest obstacle
+  double closing_speed_mps = 0.0;  ///< the obstacle's own closing speed (window estimate)
+  double time_to_contact_s = 0.0;  ///< gap / total closing speed (inf when not closing)
 };
 
 class KeepClear {

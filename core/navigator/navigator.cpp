@@ -35,6 +35,10 @@ const char* check_options(const NavigatorOptions& o) noexcept {
   if (!nonneg(o.lost_after_s)) return "lost_after_s must be >= 0";
   if (!pos(o.localization_stale_s)) return "localization_stale_s must be > 0";
   if (!pos(o.localize_timeout_s)) return "localize_timeout_s must be > 0";
+  if (!pos(o.correction_window_s)) return "correction_window_s must be > 0";
+  if (!pos(o.relocalized_xy_m) || !pos(o.relocalized_yaw_rad)) {
+    return "relocalized_xy_m and relocalized_yaw_rad must be > 0";
+  }
   if (!pos(o.recovery_yaw_rate_radps)) return "recovery_yaw_rate_radps must be > 0";
   if (!pos(o.recovery_timeout_s)) return "recovery_timeout_s must be > 0";
   if (o.max_recoveries_per_goal < 0) return "max_recoveries_per_goal must be >= 0";
@@ -111,6 +115,9 @@ void Navigator::reset_goal_counters() noexcept {
   blocked_since_set_ = false;
   lost_since_set_ = false;
   stop_since_set_ = false;
+  correction_xy_m_ = 0.0;
+  correction_yaw_rad_ = 0.0;
+  correction_set_ = false;
 }
 
 bool Navigator::pop_goal(std::int64_t now_ns) noexcept {
@@ -206,6 +213,31 @@ bool Navigator::lost_debounced(const NavigatorInput& in) noexcept {
   return in.now_ns - lost_since_ns_ >= to_ns(options_.lost_after_s);
 }
 
+bool Navigator::relocalized(const NavigatorInput& in) noexcept {
+  const LocalizationInput& l = in.localization;
+  if (correction_set_) {
+    const double dt_s = static_cast<double>(in.now_ns - correction_ns_) * 1e-9;
+    const double keep = dt_s > 0.0 ? std::exp(-dt_s / options_.correction_window_s) : 1.0;
+    correction_xy_m_ *= keep;
+    correction_yaw_rad_ *= keep;
+  }
+  correction_set_ = true;
+  correction_ns_ = in.now_ns;
+  if (std::isfinite(l.correction_xy_m) && l.correction_xy_m > 0.0) {
+    correction_xy_m_ += l.correction_xy_m;
+  }
+  if (std::isfinite(l.correction_yaw_rad) && l.correction_yaw_rad != 0.0) {
+    correction_yaw_rad_ += std::abs(l.correction_yaw_rad);
+  }
+  if (correction_xy_m_ > options_.relocalized_xy_m ||
+      correction_yaw_rad_ > options_.relocalized_yaw_rad) {
+    correction_xy_m_ = 0.0;
+    correction_yaw_rad_ = 0.0;
+    return true;
+  }
+  return false;
+}
+
 bool Navigator::within_tolerance(const Pose2D& pose) const noexcept {
   const Pose2D& g = status_.goal.pose;
   return std::hypot(pose.x_m - g.x_m, pose.y_m - g.y_m) <= status_.goal.tolerance_xy_m &&
@@ -255,7 +287,9 @@ NavigatorOutput Navigator::step(const NavigatorInput& in) noexcept {
   const MissionState s = status_.state;
   if (s == MissionState::kPlanning || s == MissionState::kFollowing ||
       s == MissionState::kReplanning) {
-    if (lost_debounced(input)) {
+    // Both run every cycle (the correction sum forgets with time, the loss is debounced).
+    const bool jumped = relocalized(input);
+    if (lost_debounced(input) || jumped) {
       if (status_.recoveries >= static_cast<std::uint32_t>(options_.max_recoveries_per_goal)) {
         fail(Reason::kLocalizationLost, now, out);
         return out;
@@ -270,6 +304,9 @@ NavigatorOutput Navigator::step(const NavigatorInput& in) noexcept {
     }
   } else {
     lost_since_set_ = false;
+    correction_set_ = false;  // corrections while localizing or recovering are expected
+    correction_xy_m_ = 0.0;
+    correction_yaw_rad_ = 0.0;
   }
 
   switch (s) {

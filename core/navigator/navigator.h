@@ -13,7 +13,7 @@
 //                     ▼                         ▼ invalid_goal     │ path off the map
 //                   failed ◄────────────────── failed (no_path)    ▼
 //                     ▲                                         replanning ──ok──► following
-//                     │ timeout / too many          lost            │ blocked too long
+//                     │ timeout / too many   lost / relocalized     │ blocked too long
 //                     └──────────── recovering ◄── (any active) ────┘──► failed (blocked)
 //
 // The per-goal time limit and a safety stop held too long fail any active state.
@@ -114,6 +114,12 @@ struct LocalizationInput {
   double var_yaw_rad2 = 0.0;
   LocalizationHealth health = LocalizationHealth::kOk;
   std::int64_t stamp_ns = 0;  ///< time of the estimate
+  /// How far the filter's update this cycle moved the estimate away from where the odometry
+  /// carried the previous one (0 without an update). Corrections that add up to a large
+  /// displacement within a few seconds mean the pose was wrong (a kidnap the filter caught):
+  /// the path was planned from the wrong place.
+  double correction_xy_m = 0.0;
+  double correction_yaw_rad = 0.0;
 };
 
 struct NavigatorInput {
@@ -164,7 +170,13 @@ struct NavigatorOptions {
   double lost_yaw_std_rad = 0.5;
   double lost_after_s = 0.5;
   double localization_stale_s = 0.5;
-  double localize_timeout_s = 30.0;     ///< a new mission waits this long for localization
+  double localize_timeout_s = 30.0;  ///< a new mission waits this long for localization
+  // Relocalization: the filter's corrections summed with exponential forgetting (time
+  // constant correction_window_s); above either limit the localization was lost (and found
+  // again): recover, then replan from the new pose. Tracking corrections stay well below.
+  double correction_window_s = 2.0;
+  double relocalized_xy_m = 0.35;
+  double relocalized_yaw_rad = 0.25;
   bool rotate_while_localizing = true;  ///< AMCL updates only on motion: turn to converge
 
   // Rotation recovery (the paper's recovery mode: rotate and sweep the laser around).
@@ -237,6 +249,7 @@ class Navigator {
   void request_plan(bool with_obstacles, const NavigatorInput& in, NavigatorOutput& out) noexcept;
   Loc classify(const NavigatorInput& in) const noexcept;
   bool lost_debounced(const NavigatorInput& in) noexcept;
+  bool relocalized(const NavigatorInput& in) noexcept;
   bool within_tolerance(const Pose2D& pose) const noexcept;
   void step_localizing(const NavigatorInput& in, NavigatorOutput& out) noexcept;
   void step_planning(const NavigatorInput& in, NavigatorOutput& out) noexcept;
@@ -267,6 +280,10 @@ class Navigator {
   std::int64_t lost_since_ns_ = 0;
   bool stop_since_set_ = false;
   std::int64_t stop_since_ns_ = 0;
+  double correction_xy_m_ = 0.0;  // summed filter corrections (exponential forgetting)
+  double correction_yaw_rad_ = 0.0;
+  bool correction_set_ = false;
+  std::int64_t correction_ns_ = 0;
 };
 
 /// Names for logs, the control socket and reports ("following", "no_path"). Real-time safe.

@@ -15,6 +15,7 @@
 #include "core/local_planner/band_controller.h"
 #include "core/local_planner/clearance.h"
 #include "core/local_planner/elastic_band.h"
+#include "core/local_planner/keep_clear.h"
 #include "core/local_planner/rotation_recovery.h"
 #include "maps/distance/distance_field.h"
 
@@ -623,6 +624,254 @@ TEST(LocalPlannerClosedLoop, NoPlanMeansStop) {
   out = lp.step({1.0, 3.0, 0.0}, {}, c, 0.0, 0.01);
   EXPECT_EQ(out.status, LocalPlannerStatus::kInvalidPlan);
   EXPECT_EQ(out.cmd, VelocityCommand{});
+}
+
+// ---- KeepClear: moving obstacles ----------------------------------------------------------
+
+// A disc obstacle (a person) that the test moves; clearance is to its edge.
+class DiscClearance final : public ClearanceMap {
+ public:
+  Point2D centre{5.0, 0.0};
+  double radius_m = 0.25;
+  [[nodiscard]] double clearance_m(double x, double y) const noexcept override {
+    return std::max(0.0, std::hypot(x - centre.x_m, y - centre.y_m) - radius_m);
+  }
+  [[nodiscard]] bool covers(double, double) const noexcept override { return true; }
+};
+
+struct KeepClearRun {
+  KeepClear kc;
+  DiscClearance map;
+  Pose2D robot{0.0, 0.0, 0.0};
+  VelocityCommand cur;
+  double t_s = 0.0;
+  static constexpr double kDt = 0.01;
+  explicit KeepClearRun(const KeepClearOptions& o = {}) { EXPECT_TRUE(kc.init(o).ok()); }
+  /// One cycle: the obstacle moves by `obstacle_v` (m/s along x), the robot follows the
+  /// filtered command exactly.
+  KeepClearOutput step(const VelocityCommand& want, double obstacle_v) {
+    t_s += kDt;
+    map.centre.x_m += obstacle_v * kDt;
+    const KeepClearOutput out = kc.step(t_s, robot, want, cur, map, kDt);
+    cur = out.cmd;
+    robot.x_m += cur.linear_mps * std::cos(robot.yaw_rad) * kDt;
+    robot.y_m += cur.linear_mps * std::sin(robot.yaw_rad) * kDt;
+    robot.yaw_rad = normalize_angle(robot.yaw_rad + cur.angular_radps * kDt);
+    return out;
+  }
+};
+
+TEST(KeepClear, StaticObstacleTheRobotDrivesTowardsIsNotAnApproach) {
+  // The gap falls at the robot's own speed only: the command passes unchanged (the band's
+  // job is to slow down for it).
+  KeepClearRun r;
+  r.map.centre = {2.0, 0.0};
+  r.cur = {0.6, 0.0};
+  for (int i = 0; i < 150; ++i) {
+    const auto o = r.step({0.6, 0.0}, 0.0);
+    EXPECT_EQ(o.state, KeepClearState::kClear) << i;
+    EXPECT_NEAR(o.closing_speed_mps, 0.0, 1e-6);
+    EXPECT_EQ(o.cmd, (VelocityCommand{0.6, 0.0}));
+  }
+}
+
+TEST(KeepClear, ApproachSpeedThresholdOnBothSides) {
+  KeepClearOptions o;
+  o.approach_speed_mps = 0.3;
+  for (double v : {0.25, 0.35}) {
+    KeepClearRun r(o);
+    r.map.centre = {1.3, 0.0};  // gap 0.73: inside watch_gap_m
+    bool reacted = false;
+    for (int i = 0; i < 40; ++i) {
+      reacted |= r.step({}, -v).state != KeepClearState::kClear;
+    }
+    EXPECT_EQ(reacted, v > o.approach_speed_mps) << v;
+  }
+}
+
+TEST(KeepClear, FarObstacleIsIgnored) {
+  KeepClearOptions o;
+  o.watch_gap_m = 0.8;
+  KeepClearRun r(o);
+  r.map.centre = {2.0, 0.0};  // gap 1.43, closing at 0.8 m/s for 0.5 s: still beyond 0.8
+  for (int i = 0; i < 50; ++i) EXPECT_EQ(r.step({}, -0.8).state, KeepClearState::kClear) << i;
+}
+
+TEST(KeepClear, PersonWalkingIntoAStoppedRobotMakesItBackAwayAndNeverTouch) {
+  // The robot stands still facing +x; a person walks at it at 0.5 m/s and stops 0.55 m from
+  // the robot's start (a "stopped robot is hit" situation without the filter: gap < 0).
+  for (double yaw : {0.0, std::numbers::pi}) {
+    KeepClearRun r;
+    r.robot.yaw_rad = yaw;
+    r.map.centre = {2.0, 0.0};
+    double min_gap = 1e9;
+    bool backed = false;
+    for (int i = 0; i < 300; ++i) {
+      const double v = r.map.centre.x_m > 0.55 ? -0.5 : 0.0;
+      const auto o = r.step({}, v);
+      min_gap = std::min(min_gap, o.gap_m);
+      if (o.state == KeepClearState::kBackingOff) {
+        backed = true;
+        // Away from the person: reverse when facing it, forwards when it comes from behind.
+        EXPECT_LE(o.cmd.linear_mps * std::cos(yaw), 0.0);
+      }
+    }
+    EXPECT_TRUE(backed) << yaw;
+    EXPECT_GT(min_gap, 0.0) << yaw;
+    EXPECT_LT(r.robot.x_m, 0.0) << yaw;  // moved away (−x)
+  }
+}
+
+TEST(KeepClear, WithoutTheFilterTheSameWalkHitsTheRobot) {
+  // The reference for the test above: a disabled filter passes the stop and the gap closes.
+  KeepClearOptions o;
+  o.enabled = false;
+  KeepClearRun r(o);
+  r.map.centre = {2.0, 0.0};
+  double min_gap = 1e9;
+  for (int i = 0; i < 300; ++i) {
+    const double v = r.map.centre.x_m > 0.55 ? -0.5 : 0.0;
+    min_gap = std::min(min_gap, r.step({}, v).gap_m);
+  }
+  EXPECT_LT(min_gap, 0.0);
+}
+
+TEST(KeepClear, YieldStopsDrivingTowardsAnApproachingObstacle) {
+  // Driving at it at 0.5 m/s while it comes at 0.8 m/s: the time to contact falls below
+  // yield_time_s and the forward command is dropped at the deceleration limit.
+  KeepClearOptions o;
+  o.decel_mps2 = 2.0;
+  KeepClearRun r(o);
+  r.map.centre = {2.2, 0.0};
+  r.cur = {0.5, 0.0};
+  bool yielded = false;
+  double min_v = 1.0;
+  double min_gap = 1e9;
+  for (int i = 0; i < 200; ++i) {
+    const VelocityCommand before = r.cur;
+    const auto out = r.step({0.5, 0.0}, r.map.centre.x_m > r.robot.x_m + 1.0 ? -0.8 : 0.0);
+    min_gap = std::min(min_gap, out.gap_m);
+    if (out.state != KeepClearState::kClear) {
+      yielded = true;
+      min_v = std::min(min_v, out.cmd.linear_mps);
+      EXPECT_LE(out.cmd.linear_mps, 0.5);
+      EXPECT_GE(out.cmd.linear_mps, before.linear_mps - o.decel_mps2 * KeepClearRun::kDt - 1e-9);
+    }
+  }
+  EXPECT_TRUE(yielded);
+  EXPECT_LE(min_v, 0.0);  // it stopped driving at the person while it came closer
+  EXPECT_GT(min_gap, 0.0);
+}
+
+TEST(KeepClear, SideApproachDoesNotBackOffAlongAUselessHeading) {
+  // The person comes from +y; the robot faces +x (alignment 0 < min_alignment): backing off
+  // along the heading would not open the gap, so it only yields.
+  KeepClearRun r;
+  r.map.centre = {0.0, 1.5};
+  for (int i = 0; i < 150; ++i) {
+    r.t_s += KeepClearRun::kDt;
+    r.map.centre.y_m = std::max(0.7, r.map.centre.y_m - 0.8 * KeepClearRun::kDt);
+    const auto o = r.kc.step(r.t_s, r.robot, {}, r.cur, r.map, KeepClearRun::kDt);
+    EXPECT_NE(o.state, KeepClearState::kBackingOff) << i;
+    EXPECT_EQ(o.cmd, VelocityCommand{}) << i;
+  }
+}
+
+TEST(KeepClear, YieldEndsHoldTimeAfterTheLastApproach) {
+  KeepClearOptions o;
+  o.hold_s = 0.6;
+  KeepClearRun r(o);
+  r.map.centre = {1.6, 0.0};
+  for (int i = 0; i < 30; ++i) r.step({}, -0.8);  // approaching; stops 1.36 m away (gap 0.79)
+  ASSERT_NE(r.step({}, 0.0).state, KeepClearState::kClear);
+  // The closing estimate falls below the threshold within the window; the hold runs on.
+  int clear_at = -1;
+  for (int i = 0; i < 150 && clear_at < 0; ++i) {
+    if (r.step({0.3, 0.0}, 0.0).state == KeepClearState::kClear) clear_at = i;
+  }
+  ASSERT_GE(clear_at, 0);
+  const double after_s = (clear_at + 2) * KeepClearRun::kDt;
+  EXPECT_GT(after_s, o.hold_s);
+  EXPECT_LT(after_s, o.hold_s + o.rate_window_s + 0.05);
+}
+
+TEST(KeepClear, HeldOnAnObstacleCreepsOutOnlyWhenHeldAndInside) {
+  KeepClearOptions o;
+  o.escape_gap_m = 0.03;
+  o.escape_speed_mps = 0.1;
+  // The obstacle overlaps the footprint in front (gap −0.02): held, the robot reverses out.
+  {
+    KeepClearRun r(o);
+    r.map.centre = {0.55, 0.0};
+    auto out = r.step({}, 0.0);
+    EXPECT_EQ(out.state, KeepClearState::kEscaping);
+    for (int i = 0; i < 100; ++i) out = r.step({}, 0.0);
+    EXPECT_NEAR(r.cur.linear_mps, 0.0, 0.1);
+    EXPECT_GE(out.gap_m, o.escape_gap_m - 0.002);  // stopped escaping once out
+    EXPECT_LT(r.robot.x_m, 0.0);
+  }
+  // Just outside the escape gap: nothing.
+  {
+    KeepClearRun r(o);
+    r.map.centre = {0.61, 0.0};  // gap 0.04
+    EXPECT_EQ(r.step({}, 0.0).state, KeepClearState::kClear);
+  }
+  // Not held (the band is turning the robot): the command passes.
+  {
+    KeepClearRun r(o);
+    r.map.centre = {0.55, 0.0};
+    const auto out = r.step({0.0, 0.5}, 0.0);
+    EXPECT_EQ(out.state, KeepClearState::kClear);
+    EXPECT_EQ(out.cmd, (VelocityCommand{0.0, 0.5}));
+  }
+}
+
+TEST(KeepClear, BackingOffRespectsTheAccelerationLimit) {
+  KeepClearOptions o;
+  o.accel_mps2 = 0.5;
+  KeepClearRun r(o);
+  r.map.centre = {0.9, 0.0};  // gap 0.33
+  VelocityCommand prev;
+  bool backed = false;
+  for (int i = 0; i < 100; ++i) {
+    const auto out = r.step({}, r.map.centre.x_m > 0.7 ? -0.8 : 0.0);
+    if (out.state != KeepClearState::kClear) {
+      EXPECT_LE(std::fabs(out.cmd.linear_mps - prev.linear_mps),
+                o.accel_mps2 * KeepClearRun::kDt + 1e-9);
+      EXPECT_GE(out.cmd.linear_mps, -o.back_off_speed_mps - 1e-9);
+      backed |= out.state == KeepClearState::kBackingOff;
+    }
+    prev = out.cmd;
+  }
+  EXPECT_TRUE(backed);
+}
+
+TEST(KeepClear, BadOptionsAreRejected) {
+  KeepClear kc;
+  EXPECT_TRUE(kc.init({}).ok());
+  KeepClearOptions o;
+  o.back_off_gap_m = o.watch_gap_m;
+  EXPECT_FALSE(kc.init(o).ok());
+  o = {};
+  o.approach_speed_mps = 0.0;
+  EXPECT_FALSE(kc.init(o).ok());
+  o = {};
+  o.escape_gap_m = o.back_off_gap_m;
+  EXPECT_FALSE(kc.init(o).ok());
+  o = {};
+  o.min_alignment = 1.5;
+  EXPECT_FALSE(kc.init(o).ok());
+}
+
+TEST(KeepClear, LocalPlannerTakesTheFootprintAndLimitsFromItsOwnOptions) {
+  LocalPlannerOptions o;
+  o.band.robot_radius_m = 0.4;
+  o.control.emergency_decel_mps2 = 3.0;
+  LocalPlanner lp;
+  ASSERT_TRUE(lp.init(o).ok());
+  EXPECT_DOUBLE_EQ(lp.options().keep_clear.robot_radius_m, 0.4);
+  EXPECT_DOUBLE_EQ(lp.options().keep_clear.decel_mps2, 3.0);
+  EXPECT_GE(lp.options().keep_clear.escape_gap_m, o.band.min_bubble_radius_m);
 }
 
 }  // namespace

@@ -554,6 +554,86 @@ TEST_F(NavTest, RecoveryEndsInAReplanFromTheNewPose) {
   EXPECT_EQ(o.plan_request.start, in.localization.pose);
 }
 
+TEST_F(NavTest, LargeSummedCorrectionMeansRelocalizedOnBothSidesOfTheLimit) {
+  // A kidnap the filter catches by itself: the estimate jumps over a few updates. The sum of
+  // the corrections (exponential forgetting) above relocalized_xy_m means the path was planned
+  // from a wrong pose: recover, then replan from the new one.
+  opt.relocalized_xy_m = 0.35;
+  opt.correction_window_s = 2.0;
+  opt.min_replan_interval_s = 0.0;
+  make();
+  start_following(7);
+  in.localization.correction_xy_m = 0.17;
+  step();
+  in.localization.correction_xy_m = 0.17;  // 0.34 (less a little forgetting): below
+  step();
+  in.localization.correction_xy_m = 0.0;
+  step();
+  EXPECT_EQ(nav->state(), MissionState::kFollowing);
+  in.localization.correction_xy_m = 0.02;  // now above the limit
+  step();
+  EXPECT_EQ(nav->state(), MissionState::kRecovering);
+  EXPECT_EQ(nav->reason(), Reason::kLocalizationLost);
+  EXPECT_EQ(nav->status().recoveries, 1u);
+  in.localization.correction_xy_m = 0.0;
+  in.localization.pose = {2.0, 1.5, 0.3};
+  const auto o = step();  // well localized at the new pose: replan from it
+  EXPECT_EQ(nav->state(), MissionState::kReplanning);
+  ASSERT_TRUE(o.has_plan_request);
+  EXPECT_EQ(o.plan_request.start, in.localization.pose);
+}
+
+TEST_F(NavTest, YawCorrectionsAndForgetting) {
+  opt.relocalized_yaw_rad = 0.25;
+  opt.correction_window_s = 1.0;
+  make();
+  start_following(7);
+  // Tracking corrections spread out in time are forgotten: 0.2 rad every 2 s never adds up.
+  for (int k = 0; k < 5; ++k) {
+    in.localization.correction_yaw_rad = -0.2;
+    step();
+    in.localization.correction_yaw_rad = 0.0;
+    wait(2000 * kMs);
+    EXPECT_EQ(nav->state(), MissionState::kFollowing) << k;
+  }
+  // Two in quick succession (either sign counts) do.
+  in.localization.correction_yaw_rad = -0.2;
+  step();
+  in.localization.correction_yaw_rad = 0.1;
+  step();
+  EXPECT_EQ(nav->state(), MissionState::kRecovering);
+}
+
+TEST_F(NavTest, CorrectionsWhileLocalizingDoNotCount) {
+  opt.relocalized_xy_m = 0.35;
+  make();
+  ASSERT_EQ(nav->add_goal(goal_at(5.0, 1.0)), AddGoalStatus::kAccepted);
+  set_std(0.3, 0.3);  // converging
+  in.localization.correction_xy_m = 1.0;
+  step();
+  EXPECT_EQ(nav->state(), MissionState::kLocalizing);
+  in.localization.correction_xy_m = 0.0;
+  set_std(0.05, 0.05);
+  step();
+  ASSERT_EQ(nav->state(), MissionState::kPlanning);
+  answer(PlanStatus::kOk, 7);
+  step();
+  EXPECT_EQ(nav->state(), MissionState::kFollowing);
+}
+
+TEST_F(NavTest, RelocalizationOptionsAreChecked) {
+  NavigatorOptions o;
+  EXPECT_EQ(check_options(o), nullptr);
+  o.correction_window_s = 0.0;
+  EXPECT_NE(check_options(o), nullptr);
+  o = {};
+  o.relocalized_xy_m = 0.0;
+  EXPECT_NE(check_options(o), nullptr);
+  o = {};
+  o.relocalized_yaw_rad = -1.0;
+  EXPECT_NE(check_options(o), nullptr);
+}
+
 TEST_F(NavTest, RecoveryGivesUpAfterItsTimeout) {
   opt.lost_after_s = 0.0;
   opt.recovery_timeout_s = 1.0;
