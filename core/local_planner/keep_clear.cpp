@@ -27,7 +27,9 @@ Expected<void> KeepClear::init(const KeepClearOptions& o) {
   if (!(std::isfinite(o.escape_gap_m) && o.escape_gap_m < o.back_off_gap_m)) {
     return Error{"keep_clear: escape_gap_m must be finite and below back_off_gap_m"};
   }
-  if (!pos(o.escape_speed_mps)) return Error{"keep_clear: escape_speed_mps must be > 0"};
+  if (!pos(o.escape_speed_mps) || !pos(o.escape_turn_rate_radps)) {
+    return Error{"keep_clear: escape_speed_mps and escape_turn_rate_radps must be > 0"};
+  }
   if (!pos(o.room_m) || !pos(o.accel_mps2) || !pos(o.decel_mps2) || !pos(o.gradient_step_m)) {
     return Error{"keep_clear: room_m, accel_mps2, decel_mps2 and gradient_step_m must be > 0"};
   }
@@ -117,10 +119,19 @@ KeepClearOutput KeepClear::step(double now_s, const Pose2D& robot, const Velocit
       out.state = KeepClearState::kBackingOff;
       backing = true;
     }
-  } else if (held && gap < o_.escape_gap_m && room()) {
-    want = {dir * o_.escape_speed_mps, 0.0};
+  } else if (held && gap < o_.escape_gap_m && gn > 1e-9) {
     out.state = KeepClearState::kEscaping;
-    backing = true;
+    if (room()) {
+      want = {dir * o_.escape_speed_mps, 0.0};
+      backing = true;
+    } else {
+      // Turn the heading (or its reverse, whichever is nearer) towards the way out.
+      const double out_yaw = std::atan2(gy, gx);
+      const double e_fwd = angle_diff(out_yaw, robot.yaw_rad);
+      const double e_rev = angle_diff(out_yaw + 3.141592653589793, robot.yaw_rad);
+      const double e = std::fabs(e_fwd) <= std::fabs(e_rev) ? e_fwd : e_rev;
+      want = {0.0, e >= 0.0 ? o_.escape_turn_rate_radps : -o_.escape_turn_rate_radps};
+    }
   } else {
     return out;
   }

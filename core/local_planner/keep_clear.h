@@ -45,6 +45,9 @@ struct KeepClearOptions {
   /// robot creeps out along its heading at escape_speed_mps, whatever approaches or not.
   double escape_gap_m = 0.03;
   double escape_speed_mps = 0.1;
+  /// ... turning in place first (a circular footprint turns freely) while the heading is too
+  /// far across the way out (below min_alignment either way).
+  double escape_turn_rate_radps = 0.4;
   double accel_mps2 = 0.5;
   double decel_mps2 = 2.0;
   double gradient_step_m = 0.05;  ///< finite differences of the clearance

@@ -731,7 +731,8 @@ TEST(KeepClear, WithoutTheFilterTheSameWalkHitsTheRobot) {
   double min_gap = 1e9;
   for (int i = 0; i < 300; ++i) {
     const double v = r.map.centre.x_m > 0.55 ? -0.5 : 0.0;
-    min_gap = std::min(min_gap, r.step({}, v).gap_m);
+    r.step({}, v);
+    min_gap = std::min(min_gap, r.map.clearance_m(r.robot.x_m, r.robot.y_m) - 0.32);
   }
   EXPECT_LT(min_gap, 0.0);
 }
@@ -826,6 +827,27 @@ TEST(KeepClear, HeldOnAnObstacleCreepsOutOnlyWhenHeldAndInside) {
   }
 }
 
+TEST(KeepClear, HeldOnAnObstacleAcrossTheWayOutTurnsFirst) {
+  // The obstacle is at the robot's side (+y, overlapping): moving along the heading would not
+  // get out, so it turns in place until the heading (or its reverse) points away, then creeps.
+  KeepClearOptions o;
+  o.min_alignment = 0.3;
+  KeepClearRun r(o);
+  r.map.centre = {0.0, 0.55};  // gap −0.02
+  auto out = r.step({}, 0.0);
+  EXPECT_EQ(out.state, KeepClearState::kEscaping);
+  EXPECT_EQ(out.cmd.linear_mps, 0.0);
+  EXPECT_NE(out.cmd.angular_radps, 0.0);
+  bool crept = false;
+  for (int i = 0; i < 800 && out.gap_m < o.escape_gap_m; ++i) {
+    out = r.step({}, 0.0);
+    crept |= out.cmd.linear_mps != 0.0;
+  }
+  EXPECT_TRUE(crept);
+  EXPECT_GE(out.gap_m, o.escape_gap_m);
+  EXPECT_LT(r.robot.y_m, 0.0);  // moved away from the obstacle
+}
+
 TEST(KeepClear, BackingOffRespectsTheAccelerationLimit) {
   KeepClearOptions o;
   o.accel_mps2 = 0.5;
@@ -836,8 +858,10 @@ TEST(KeepClear, BackingOffRespectsTheAccelerationLimit) {
   for (int i = 0; i < 100; ++i) {
     const auto out = r.step({}, r.map.centre.x_m > 0.7 ? -0.8 : 0.0);
     if (out.state != KeepClearState::kClear) {
+      // Speeding up within accel_mps2, braking within decel_mps2.
+      const bool faster = std::fabs(out.cmd.linear_mps) > std::fabs(prev.linear_mps);
       EXPECT_LE(std::fabs(out.cmd.linear_mps - prev.linear_mps),
-                o.accel_mps2 * KeepClearRun::kDt + 1e-9);
+                (faster ? o.accel_mps2 : o.decel_mps2) * KeepClearRun::kDt + 1e-9);
       EXPECT_GE(out.cmd.linear_mps, -o.back_off_speed_mps - 1e-9);
       backed |= out.state == KeepClearState::kBackingOff;
     }
