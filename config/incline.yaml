@@ -122,6 +122,9 @@ navigator:
   max_replans_per_goal: 100
   fault_timeout_s: 10
   plan_queue_capacity: 4
+  correction_window_s: 2.0     # AMCL corrections summed over this window (forgetting) ...
+  relocalized_xy_m: 0.35       # ... above either limit localization was lost: recover, replan
+  relocalized_yaw_rad: 0.25
 
 localization:                  # AMCL, names as in ROS amcl
   min_particles: 500
@@ -176,8 +179,11 @@ planner:                       # VSS-RRT (the paper's Algorithm 1)
   step_m: 1.0
   max_nodes_per_tree: 20000
   nn_bucket_size_m: 0.5
-  obstacle_backoff_m: 0.005
+  obstacle_backoff_m: 0.1
   min_extension_m: 0.05
+  extend_candidates: 2
+  narrow_sample_fraction: 0.5
+  replan_reuse_path: true
   time_budget_ms: 50
   max_iterations: 1000000
   smoothing: true

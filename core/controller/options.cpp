@@ -167,6 +167,9 @@ ControllerOptions controller_options(const service::Config& c, Mode mode) {
   o.planner.nn_bucket_size_m = p.nn_bucket_size_m;
   o.planner.obstacle_backoff_m = p.obstacle_backoff_m;
   o.planner.min_extension_m = p.min_extension_m;
+  o.planner.extend_candidates = p.extend_candidates;
+  o.planner.narrow_sample_fraction = p.narrow_sample_fraction;
+  o.planner.replan_reuse_path = p.replan_reuse_path;
   o.planner.smoothing.enabled = p.smoothing;
   o.planner.smoothing.shortcut_passes = p.shortcut_passes;
   o.planner.smoothing.corner_passes = p.pull_passes;

@@ -474,6 +474,9 @@ void read_all(Ctx& ctx, const YAML::Node& root, Config& c) {
     s.integer("max_replans_per_goal", n.max_replans_per_goal, 0, 100000);
     s.number("fault_timeout_s", n.fault_timeout_s, positive(3600.0));
     s.integer("plan_queue_capacity", n.plan_queue_capacity, 1, 1024);
+    s.number("correction_window_s", n.correction_window_s, positive(60.0));
+    s.number("relocalized_xy_m", n.relocalized_xy_m, positive(100.0));
+    s.number("relocalized_yaw_rad", n.relocalized_yaw_rad, positive(std::numbers::pi));
     s.finish();
   }
   {
@@ -545,6 +548,9 @@ void read_all(Ctx& ctx, const YAML::Node& root, Config& c) {
     s.number("nn_bucket_size_m", p.nn_bucket_size_m, positive(100.0));
     s.number("obstacle_backoff_m", p.obstacle_backoff_m, nonneg(1.0));
     s.number("min_extension_m", p.min_extension_m, nonneg(10.0));
+    s.integer("extend_candidates", p.extend_candidates, 1, 64);
+    s.number("narrow_sample_fraction", p.narrow_sample_fraction, closed(0.0, 1.0));
+    s.flag("replan_reuse_path", p.replan_reuse_path);
     s.number("time_budget_ms", p.time_budget_ms, positive(60000.0));
     s.integer("max_iterations", p.max_iterations, 1, 1000000000LL);
     s.flag("smoothing", p.smoothing);
@@ -735,6 +741,9 @@ navigator::NavigatorOptions navigator_options(const Config& c) {
   o.blocked_timeout_s = n.blocked_timeout_s;
   o.max_replans_per_goal = n.max_replans_per_goal;
   o.fault_timeout_s = n.fault_timeout_s;
+  o.correction_window_s = n.correction_window_s;
+  o.relocalized_xy_m = n.relocalized_xy_m;
+  o.relocalized_yaw_rad = n.relocalized_yaw_rad;
   return o;
 }
 

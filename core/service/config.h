@@ -193,6 +193,9 @@ struct NavigatorConfig {
   int max_replans_per_goal = 100;
   double fault_timeout_s = 10.0;
   int plan_queue_capacity = 4;
+  double correction_window_s = 2.0;
+  double relocalized_xy_m = 0.35;
+  double relocalized_yaw_rad = 0.25;
   friend bool operator==(const NavigatorConfig&, const NavigatorConfig&) = default;
 };
 
@@ -257,8 +260,11 @@ struct PlannerConfig {
   double step_m = 1.0;
   int max_nodes_per_tree = 20000;
   double nn_bucket_size_m = 0.5;
-  double obstacle_backoff_m = 0.005;
+  double obstacle_backoff_m = 0.1;
   double min_extension_m = 0.05;
+  int extend_candidates = 2;
+  double narrow_sample_fraction = 0.5;
+  bool replan_reuse_path = true;
   double time_budget_ms = 50.0;
   std::int64_t max_iterations = 1000000;
   bool smoothing = true;
