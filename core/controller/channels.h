@@ -57,6 +57,10 @@ struct ScanMsg {
   LaserScan scan;
   Pose2D odom;
   double odom_z_m = 0.0;  ///< height integrated from the base's pitch (ramps)
+  /// The base's tilt when the scan was taken (sim/segway convention: world ← base is
+  /// Rz(yaw)·Ry(pitch)·Rx(roll)): SLAM levels the scan and drops beams that droop to the floor.
+  double roll_rad = 0.0;
+  double pitch_rad = 0.0;
 };
 
 /// The tele-operator's stick (mapping tours).

@@ -221,6 +221,8 @@ void ControlLoop::stage_odometry(const rt::CycleInfo&) noexcept {
       scan_msg_->scan = *scan_;
       scan_msg_->odom = os.odom;
       scan_msg_->odom_z_m = os.z_m;
+      scan_msg_->roll_rad = s.roll_rad;
+      scan_msg_->pitch_rad = s.pitch_rad;
       if (!ch_.scans.try_push(std::move(*scan_msg_))) {
         ++counters_.scans_dropped;
         log(now_ns_, LogKind::kQueueFull, 2);

@@ -295,6 +295,7 @@ Expected<MapRunResult> run_mapping(const drivers::sim::Task& task, const std::st
 
   maps::slam2d::Slam2DOptions so;
   so.laser_in_base = laser_in_base(o.mounts);
+  so.laser_height_m = o.mounts.laser_z_m;  // levels scans by the base's tilt, drops floor hits
   so.node_min_travel_m = mc.node_min_travel_m;
   so.node_min_rotation_rad = mc.node_min_rotation_deg * std::numbers::pi / 180.0;
   so.loop_closure = mc.loop_closure;
@@ -382,7 +383,7 @@ Expected<MapRunResult> run_mapping(const drivers::sim::Task& task, const std::st
     ScanMsg sm;
     while (ch.scans.try_pop(sm)) {
       const auto t0 = std::chrono::steady_clock::now();
-      const auto up = slam.add_scan(sm.scan, sm.odom);
+      const auto up = slam.add_scan(sm.scan, sm.odom, {sm.roll_rad, sm.pitch_rad});
       slam_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       if (up.scan_index < 0) continue;
       if (!anchored) {

@@ -30,7 +30,7 @@ bool line_normal(double a, double b, double c, Eigen::Vector2d& normal, double& 
 }  // namespace
 
 ScanPointsStatus extract_scan_points(const core::LaserScan& scan, const ScanPointsOptions& options,
-                                     ScanPoints& out) {
+                                     ScanPoints& out, const LaserTilt& tilt) {
   out.clear();
   if (scan.count < 0 || scan.count > core::LaserScan::kMaxBeams) {
     return ScanPointsStatus::kTooManyBeams;
@@ -46,11 +46,22 @@ ScanPointsStatus extract_scan_points(const core::LaserScan& scan, const ScanPoin
   const double min_range =
       std::max(options.min_range_m, std::isfinite(sensor_min) ? sensor_min : 0.0);
   out.points.reserve(static_cast<std::size_t>(scan.count));
+  const bool level = tilt.level_R_laser.isIdentity(0.0);
+  const bool reject_floor = tilt.origin_height_m > 0.0;
   for (int i = 0; i < scan.count; ++i) {
     const auto r = static_cast<double>(scan.ranges_m[static_cast<std::size_t>(i)]);
     if (!std::isfinite(r) || r < min_range || r > max_range) continue;
     const auto a = static_cast<double>(scan.angle(i));
-    out.points.emplace_back(r * std::cos(a), r * std::sin(a));
+    if (level && !reject_floor) {
+      out.points.emplace_back(r * std::cos(a), r * std::sin(a));
+    } else {
+      const Eigen::Vector3d d = tilt.level_R_laser * Eigen::Vector3d(std::cos(a), std::sin(a), 0.0);
+      if (reject_floor && tilt.origin_height_m + r * d.z() < options.min_hit_height_m) {
+        ++out.floor_hits;
+        continue;
+      }
+      out.points.emplace_back(r * d.x(), r * d.y());
+    }
     out.max_point_range_m = std::max(out.max_point_range_m, r);
   }
   const int n = out.size();

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 
 #include "core/common/laser_scan.h"
 
@@ -33,6 +34,20 @@ struct ScanPointsOptions {
   /// 180- and 361-beam CARMEN logs match best at full density); 0 thins every scan.
   double min_point_spacing_m = 0.03;
   int thin_above_points = 500;
+  /// With a tilt (LaserTilt::origin_height_m > 0), a return lower than this above the floor
+  /// the robot stands on is a drooping beam hitting the floor or a ramp, not a wall: on a
+  /// ramp's foot or slope the pitched laser plane cuts the floor a few metres away, and that
+  /// line moves with the robot, a phantom wall that drags the match along.
+  double min_hit_height_m = 0.10;
+};
+
+/// How the laser was tilted when the scan was taken: the rotation from the laser frame to the
+/// levelled frame with the laser's heading (gravity along -z), and the height of the laser
+/// above the floor under the robot. Levelling also projects each beam onto the floor plane
+/// (a beam pitched by p spans r·cos p horizontally). Default: level, height unknown.
+struct LaserTilt {
+  Eigen::Matrix3d level_R_laser = Eigen::Matrix3d::Identity();
+  double origin_height_m = 0.0;  ///< 0: unknown, no floor-hit rejection
 };
 
 enum class ScanPointsStatus {
@@ -48,6 +63,7 @@ struct ScanPoints {
   std::vector<Eigen::Vector2d> normals;  ///< (0,0) where has_normal is false
   std::vector<unsigned char> has_normal;
   double max_point_range_m = 0.0;  ///< range of the farthest point kept
+  int floor_hits = 0;              ///< returns dropped as floor or ramp hits (see LaserTilt)
 
   [[nodiscard]] int size() const noexcept { return static_cast<int>(points.size()); }
   void clear() noexcept {
@@ -55,12 +71,13 @@ struct ScanPoints {
     normals.clear();
     has_normal.clear();
     max_point_range_m = 0.0;
+    floor_hits = 0;
   }
 };
 
-/// Extracts the usable readings of `scan` into `out` (cleared first) and fits their normals.
-/// Not real-time safe (see the file comment).
+/// Extracts the usable readings of `scan` into `out` (cleared first), levelled by `tilt`, and
+/// fits their normals. Not real-time safe (see the file comment).
 ScanPointsStatus extract_scan_points(const core::LaserScan& scan, const ScanPointsOptions& options,
-                                     ScanPoints& out);
+                                     ScanPoints& out, const LaserTilt& tilt = {});
 
 }  // namespace incline::maps::slam2d

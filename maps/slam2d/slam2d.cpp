@@ -8,6 +8,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
 #include <Eigen/LU>
 
 namespace incline::maps::slam2d {
@@ -227,17 +228,40 @@ void Slam2D::refresh_last_pose() {
   if (!scans_.empty()) last_pose_ = scan_pose(scan_count() - 1);
 }
 
-ScanUpdate Slam2D::add_scan(const core::LaserScan& scan, const core::Pose2D& odom_base) {
+LaserTilt Slam2D::laser_tilt(const BaseTilt& tilt) const {
+  LaserTilt t;
+  const double yl = options_.laser_in_base.yaw_rad;
+  const Eigen::Matrix3d level_R_base =
+      (Eigen::AngleAxisd(tilt.pitch_rad, Eigen::Vector3d::UnitY()) *
+       Eigen::AngleAxisd(tilt.roll_rad, Eigen::Vector3d::UnitX()))
+          .toRotationMatrix();
+  const Eigen::Matrix3d base_R_laser = Eigen::AngleAxisd(yl, Eigen::Vector3d::UnitZ()).matrix();
+  t.level_R_laser = base_R_laser.transpose() * level_R_base * base_R_laser;
+  if (options_.laser_height_m > 0.0) {
+    const Eigen::Vector3d mount(options_.laser_in_base.x_m, options_.laser_in_base.y_m,
+                                options_.laser_height_m);
+    // Stays > 0 for any tilt a base survives (the mount is above its wheels).
+    t.origin_height_m = std::max(1e-3, (level_R_base * mount).z());
+  }
+  return t;
+}
+
+ScanUpdate Slam2D::add_scan(const core::LaserScan& scan, const core::Pose2D& odom_base,
+                            const BaseTilt& tilt) {
   ScanUpdate up;
   if (!std::isfinite(odom_base.x_m) || !std::isfinite(odom_base.y_m) ||
-      !std::isfinite(odom_base.yaw_rad)) {
+      !std::isfinite(odom_base.yaw_rad) || !std::isfinite(tilt.roll_rad) ||
+      !std::isfinite(tilt.pitch_rad)) {
     up.status = ScanStatus::kBadOdometry;
     return up;
   }
-  if (extract_scan_points(scan, options_.points, points_) != ScanPointsStatus::kOk) {
+  const bool tilted = tilt.roll_rad != 0.0 || tilt.pitch_rad != 0.0;
+  const LaserTilt lt = tilted || options_.laser_height_m > 0.0 ? laser_tilt(tilt) : LaserTilt{};
+  if (extract_scan_points(scan, options_.points, points_, lt) != ScanPointsStatus::kOk) {
     up.status = ScanStatus::kBadScan;
     return up;
   }
+  stats_.floor_hits += points_.floor_hits;
   const core::Pose2D odom = core::compose(odom_base, options_.laser_in_base);
   ++stats_.scans;
   up.scan_index = scan_count();

@@ -47,6 +47,10 @@ struct Slam2DOptions {
   /// The laser's pose in the frame the odometry is given in (base_link). Identity for CARMEN
   /// logs, whose odometry is already of the laser.
   core::Pose2D laser_in_base;
+  /// Height of the laser above the floor under the base, in the base frame (the mount's z).
+  /// With add_scan's tilt, returns lower than points.min_hit_height_m above that floor are
+  /// dropped; 0 (CARMEN logs: unknown) levels the scan by the tilt but drops nothing.
+  double laser_height_m = 0.0;
   ScanPointsOptions points;
   CorrelationGridOptions grid;
   ScanMatcherOptions local_matcher;  ///< sequential matching against the recent nodes
@@ -94,6 +98,13 @@ struct Slam2DOptions {
   double loop_group_max_angular_rad = 0.035;
 
   Slam2DOptions();
+};
+
+/// The base's tilt at a scan (world ← base = Rz(yaw)·Ry(pitch)·Rx(roll), as the RMP100 and the
+/// simulator report it: nose down is pitch > 0).
+struct BaseTilt {
+  double roll_rad = 0.0;
+  double pitch_rad = 0.0;
 };
 
 /// A node's attachment for the 3D mapping pipeline: the caller's id for it and, optionally, a
@@ -155,6 +166,7 @@ struct SlamStatistics {
   int scans = 0;
   int nodes = 0;
   int match_failures = 0;
+  std::int64_t floor_hits = 0;  ///< returns dropped as drooping onto the floor (tilted base)
   int loop_attempts = 0;
   int loops_accepted = 0;
   int loops_rejected_match = 0;
@@ -180,7 +192,13 @@ class Slam2D {
 
   /// Processes one scan with the odometry pose of the base at the scan's time (any fixed
   /// odometry frame). Not real-time safe.
-  ScanUpdate add_scan(const core::LaserScan& scan, const core::Pose2D& odom_base);
+  ScanUpdate add_scan(const core::LaserScan& scan, const core::Pose2D& odom_base) {
+    return add_scan(scan, odom_base, BaseTilt{});
+  }
+  /// The same for a tilted base (a ramp): the scan is levelled and the beams that droop to
+  /// the floor are dropped (see laser_height_m). A non-finite tilt is kBadOdometry.
+  ScanUpdate add_scan(const core::LaserScan& scan, const core::Pose2D& odom_base,
+                      const BaseTilt& tilt);
 
   /// Adds a loop closure found elsewhere (place recognition, a test): the pose of node `to`
   /// in the frame of node `from` with its covariance, through the same consistency checks
@@ -230,6 +248,7 @@ class Slam2D {
     core::Pose2D relative;  // pose of the scan in its node's frame
   };
 
+  [[nodiscard]] LaserTilt laser_tilt(const BaseTilt& tilt) const;
   /// Rebuilds the local map over the region the current scan can reach from `prior`.
   void rebuild_local_map(const core::Pose2D& prior);
   void build_chain_map(int first, int last, const Eigen::Vector2d& lo, const Eigen::Vector2d& hi,
