@@ -4,6 +4,7 @@
 // gets each scan with the odometry interpolated at the scan's time, as the map/plan thread
 // would. The SLAM never sees the truth; the evaluation compares afterwards.
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <deque>
@@ -89,7 +90,7 @@ struct CafeRun {
   bool finished = false;
 };
 
-CafeRun run_cafe_tour(const Slam2DOptions& options) {
+CafeRun run_cafe_tour(const Slam2DOptions& options, bool with_tilt = true) {
   CafeRun out;
   auto task = sim::load_task(std::string(INCLINE_SOURCE_DIR) + "/config/tasks/mapping_tour.yaml");
   EXPECT_TRUE(task) << task.error();
@@ -108,7 +109,11 @@ CafeRun run_cafe_tour(const Slam2DOptions& options) {
 
   Slam2D slam(options);
   std::deque<std::pair<std::int64_t, Pose2D>> odom_history;
-  std::vector<std::pair<std::int64_t, core::LaserScan>> pending;
+  struct Pending {
+    core::LaserScan scan;
+    BaseTilt tilt;  // the base's tilt when the scan arrived
+  };
+  std::vector<std::pair<std::int64_t, Pending>> pending;
   core::LaserScan scan;
   const Pose2D laser_in_base = options.laser_in_base;
   std::vector<std::int64_t> stamps;
@@ -123,7 +128,10 @@ CafeRun run_cafe_tour(const Slam2DOptions& options) {
       odom_history.emplace_back(st.odom_stamp_ns, st.odom);
       while (odom_history.size() > 200) odom_history.pop_front();
     }
-    if (laser.take_scan(scan)) pending.emplace_back(scan.stamp_ns, scan);
+    if (laser.take_scan(scan)) {
+      pending.emplace_back(scan.stamp_ns,
+                           Pending{scan, with_tilt ? BaseTilt{st.roll_rad, st.pitch_rad} : BaseTilt{}});
+    }
     // A scan is processed once odometry newer than it has arrived (interpolation, no
     // extrapolation), as the map/plan thread would.
     while (!pending.empty()) {
@@ -136,7 +144,8 @@ CafeRun run_cafe_tour(const Slam2DOptions& options) {
         }
         break;
       }
-      const ScanUpdate up = slam.add_scan(pending.front().second, odom);
+      const ScanUpdate up =
+          slam.add_scan(pending.front().second.scan, odom, pending.front().second.tilt);
       if (up.scan_index >= 0) {
         stamps.push_back(pending.front().first);
         odom_at_scan.push_back(odom);
@@ -169,28 +178,65 @@ CafeRun run_cafe_tour(const Slam2DOptions& options) {
   return out;
 }
 
-TEST(Slam2DCafe, MappingTourRmsErrorWithinThreeCentimetres) {
+double max_error(const std::vector<Pose2D>& a, const std::vector<Pose2D>& b) {
+  double m = 0.0;
+  for (std::size_t i = 0; i < a.size() && i < b.size(); ++i) {
+    m = std::max(m, std::hypot(a[i].x_m - b[i].x_m, a[i].y_m - b[i].y_m));
+  }
+  return m;
+}
+
+// The options map_run uses (config/incline.yaml's mapping section and the mounts).
+Slam2DOptions cafe_options() {
   Slam2DOptions o;
   o.laser_in_base = {0.15, 0.0, 0.0};  // the simulated UTM-30LX mount (config default)
-  const CafeRun r = run_cafe_tour(o);
-  ASSERT_TRUE(r.finished) << "the tour did not finish";
-  ASSERT_GT(r.slam.size(), 1000u);
-  const double slam_rms = ate_rms(r.slam, r.truth);
-  const double odom_rms = ate_rms(r.odom, r.truth);
+  o.laser_height_m = 0.30;
+  o.loop_search_radius_m = 8.0;
+  o.loop_min_travel_m = 4.0;
+  return o;
+}
+
+void print_run(const char* what, const CafeRun& r, double slam_rms, double odom_rms) {
   const auto& st = r.stats;
   std::printf(
-      "cafe tour: %.1f m, %zu scans, %d nodes, %d loop closures; ATE RMS slam %.4f m, "
-      "odometry %.4f m; SLAM CPU %.2f s (local map %.2f, match %.2f, loop map %.2f, "
-      "loop match %.2f, consistency %.2f, SPA %.2f)\n",
-      r.distance_m, r.slam.size(), r.nodes, st.loops_accepted, slam_rms, odom_rms,
+      "cafe tour (%s): %.1f m, %zu scans, %d nodes, %d loop closures, %lld floor hits dropped; "
+      "ATE RMS slam %.4f m (max %.4f), odometry %.4f m; SLAM CPU %.2f s (local map %.2f, match "
+      "%.2f, loop map %.2f, loop match %.2f, consistency %.2f, SPA %.2f)\n",
+      what, r.distance_m, r.slam.size(), r.nodes, st.loops_accepted,
+      static_cast<long long>(st.floor_hits), slam_rms, max_error(r.slam, r.truth), odom_rms,
       st.local_map_s + st.local_match_s + st.loop_map_s + st.loop_match_s + st.consistency_s +
           st.optimize_s,
       st.local_map_s, st.local_match_s, st.loop_map_s, st.loop_match_s, st.consistency_s,
       st.optimize_s);
+}
+
+// The tour climbs the ramp: with the base's tilt, the scans are levelled and the backward
+// beams that droop onto the floor behind the ramp's foot are dropped (issue 9: without them,
+// a phantom wall moving with the robot dragged the match along the ramp by 0.3 m).
+TEST(Slam2DCafe, MappingTourRmsErrorWithinThreeCentimetres) {
+  const CafeRun r = run_cafe_tour(cafe_options());
+  ASSERT_TRUE(r.finished) << "the tour did not finish";
+  ASSERT_GT(r.slam.size(), 1000u);
+  const double slam_rms = ate_rms(r.slam, r.truth);
+  const double odom_rms = ate_rms(r.odom, r.truth);
+  print_run("tilt-aware", r, slam_rms, odom_rms);
   RecordProperty("ate_rms_m", std::to_string(slam_rms));
   RecordProperty("odometry_ate_rms_m", std::to_string(odom_rms));
   EXPECT_LE(slam_rms, 0.03);
+  EXPECT_LE(max_error(r.slam, r.truth), 0.08);
   EXPECT_LT(slam_rms, odom_rms);
+  EXPECT_GT(r.stats.floor_hits, 0);  // the ramp's foot and slope make them
+}
+
+// The other side: the same tour without the tilt (a planar scan model) goes wrong on the
+// ramp, so the test above measures the levelling, not an easy route.
+TEST(Slam2DCafe, WithoutTheTiltTheRampDragsTheMatch) {
+  const CafeRun r = run_cafe_tour(cafe_options(), /*with_tilt=*/false);
+  ASSERT_TRUE(r.finished) << "the tour did not finish";
+  const double slam_rms = ate_rms(r.slam, r.truth);
+  print_run("planar", r, slam_rms, ate_rms(r.odom, r.truth));
+  EXPECT_EQ(r.stats.floor_hits, 0);
+  EXPECT_GT(max_error(r.slam, r.truth), 0.08);
 }
 
 }  // namespace

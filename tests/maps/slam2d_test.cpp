@@ -4,6 +4,7 @@
 #include "maps/slam2d/slam2d.h"
 
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <numbers>
 #include <random>
@@ -70,6 +71,62 @@ TEST(ScanPoints, WallNormalFacesSensor) {
     EXPECT_NEAR(p.normals[static_cast<std::size_t>(i)].x(), -1.0, 1e-6);
     EXPECT_NEAR(p.points[static_cast<std::size_t>(i)].x(), 2.0, 1e-5);
   }
+}
+
+// One beam at `angle_rad` with range `range_m`.
+core::LaserScan one_beam(double angle_rad, double range_m) {
+  core::LaserScan s;
+  s.angle_min_rad = static_cast<float>(angle_rad);
+  s.angle_increment_rad = 0.01f;
+  s.count = 1;
+  s.ranges_m[0] = static_cast<float>(range_m);
+  return s;
+}
+
+// The laser pitched nose up by 4.76° (a 1:12 ramp), 0.30 m above the floor.
+LaserTilt ramp_tilt(double height_m) {
+  LaserTilt t;
+  t.level_R_laser = Eigen::AngleAxisd(-4.76 * kDeg, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  t.origin_height_m = height_m;
+  return t;
+}
+
+TEST(ScanPoints, LevellingProjectsAPitchedBeamOntoTheFloorPlane) {
+  ScanPoints p;
+  // Forward beam 5 m: it spans 5·cos(4.76°) horizontally, not 5 m.
+  ASSERT_EQ(extract_scan_points(one_beam(0.0, 5.0), {}, p, ramp_tilt(0.0)), ScanPointsStatus::kOk);
+  ASSERT_EQ(p.size(), 1);
+  EXPECT_NEAR(p.points[0].x(), 5.0 * std::cos(4.76 * kDeg), 1e-6);
+  EXPECT_NEAR(p.points[0].y(), 0.0, 1e-9);
+  // A level scan (the default tilt) is unchanged.
+  ASSERT_EQ(extract_scan_points(one_beam(0.0, 5.0), {}, p), ScanPointsStatus::kOk);
+  EXPECT_NEAR(p.points[0].x(), 5.0, 1e-6);
+  // Height unknown (0): levelled, nothing dropped, even a beam that droops far.
+  ASSERT_EQ(extract_scan_points(one_beam(std::numbers::pi, 20.0), {}, p, ramp_tilt(0.0)),
+            ScanPointsStatus::kOk);
+  EXPECT_EQ(p.size(), 1);
+  EXPECT_EQ(p.floor_hits, 0);
+}
+
+TEST(ScanPoints, DroopingBeamIsAFloorHitBothSidesOfTheMinimumHeight) {
+  // Backward beam of a nose-up laser 0.30 m high: its return is 0.10 m above the floor at
+  // r = 0.20 / sin(4.76°) ≈ 2.41 m; lower (longer) returns are the floor, not a wall.
+  const double threshold_m = (0.30 - 0.10) / std::sin(4.76 * kDeg);
+  ScanPointsOptions o;
+  o.min_hit_height_m = 0.10;
+  for (const double r : {threshold_m - 0.05, threshold_m + 0.05}) {
+    ScanPoints p;
+    ASSERT_EQ(extract_scan_points(one_beam(std::numbers::pi, r), o, p, ramp_tilt(0.30)),
+              ScanPointsStatus::kOk);
+    const bool floor = r > threshold_m;
+    EXPECT_EQ(p.size(), floor ? 0 : 1) << r;
+    EXPECT_EQ(p.floor_hits, floor ? 1 : 0) << r;
+  }
+  // Forward beams of the same laser rise: never floor hits, however far.
+  ScanPoints p;
+  ASSERT_EQ(extract_scan_points(one_beam(0.0, 25.0), o, p, ramp_tilt(0.30)),
+            ScanPointsStatus::kOk);
+  EXPECT_EQ(p.size(), 1);
 }
 
 TEST(ScanPoints, DropsInvalidAndOutOfRangeReadings) {
@@ -594,6 +651,40 @@ TEST(Slam2D, NodeCreationRotationThresholdBothSides) {
     const ScanUpdate up = slam.add_scan(w.scan(next, {}, 2), next);
     EXPECT_EQ(up.node >= 0, deg > 10.0) << deg << " deg";
     EXPECT_LT(rot_err(up.pose, next), 0.2 * kDeg);
+  }
+}
+
+TEST(Slam2D, NonFiniteTiltIsBadOdometry) {
+  const TestWorld w = testing::room_world();
+  Slam2D slam(quiet_options());
+  const Pose2D start{4.0, 4.0, 0.1};
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(slam.add_scan(w.scan(start), start, {nan, 0.0}).status, ScanStatus::kBadOdometry);
+  EXPECT_EQ(slam.add_scan(w.scan(start), start, {0.0, nan}).status, ScanStatus::kBadOdometry);
+  EXPECT_EQ(slam.scan_count(), 0);
+  EXPECT_EQ(slam.add_scan(w.scan(start), start, {0.0, 0.0}).status, ScanStatus::kNodeAdded);
+}
+
+TEST(Slam2D, TiltDropsTheBeamsThatDroopWithTheLaserMountedEitherWay) {
+  // A scan of long forward beams (±0.5 rad) with the base pitched nose up (climbing): they
+  // rise when the laser looks forward and droop to the floor when it is mounted backwards.
+  core::LaserScan s;
+  s.angle_min_rad = -0.5f;
+  s.angle_increment_rad = 0.01f;
+  s.count = 101;
+  for (int i = 0; i < s.count; ++i) s.ranges_m[static_cast<std::size_t>(i)] = 8.0f;
+  const BaseTilt climbing{0.0, -4.76 * kDeg};
+  for (const double mount_yaw : {0.0, std::numbers::pi}) {
+    Slam2DOptions o = quiet_options();
+    o.laser_in_base = {0.15, 0.0, mount_yaw};
+    o.laser_height_m = 0.30;
+    Slam2D slam(o);
+    (void)slam.add_scan(s, {}, climbing);
+    EXPECT_EQ(slam.statistics().floor_hits, mount_yaw == 0.0 ? 0 : 101) << mount_yaw;
+    // Level: nothing is dropped either way.
+    Slam2D level(o);
+    (void)level.add_scan(s, {}, BaseTilt{});
+    EXPECT_EQ(level.statistics().floor_hits, 0);
   }
 }
 
