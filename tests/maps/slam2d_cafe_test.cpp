@@ -51,8 +51,9 @@ bool pose_at(const Samples& s, std::int64_t t, Get get, Pose2D& out) {
 }
 
 // Least-squares SE(2) alignment of `est` onto `truth` (Umeyama without scale) and the RMS of
-// the remaining position errors: the absolute trajectory error.
-double ate_rms(const std::vector<Pose2D>& est, const std::vector<Pose2D>& truth) {
+// the remaining position errors: the absolute trajectory error (and its largest, in *max_m).
+double ate_rms(const std::vector<Pose2D>& est, const std::vector<Pose2D>& truth,
+               double* max_m = nullptr) {
   const auto n = static_cast<double>(est.size());
   Eigen::Vector2d me = Eigen::Vector2d::Zero();
   Eigen::Vector2d mt = Eigen::Vector2d::Zero();
@@ -73,10 +74,14 @@ double ate_rms(const std::vector<Pose2D>& est, const std::vector<Pose2D>& truth)
   const double th = std::atan2(sxy, sxx);
   const Eigen::Rotation2Dd r(th);
   double sum = 0.0;
+  double largest = 0.0;
   for (std::size_t i = 0; i < est.size(); ++i) {
     const Eigen::Vector2d e = r * (Eigen::Vector2d(est[i].x_m, est[i].y_m) - me) + mt;
-    sum += (e - Eigen::Vector2d(truth[i].x_m, truth[i].y_m)).squaredNorm();
+    const double d2 = (e - Eigen::Vector2d(truth[i].x_m, truth[i].y_m)).squaredNorm();
+    sum += d2;
+    largest = std::max(largest, d2);
   }
+  if (max_m != nullptr) *max_m = std::sqrt(largest);
   return std::sqrt(sum / n);
 }
 
@@ -178,11 +183,9 @@ CafeRun run_cafe_tour(const Slam2DOptions& options, bool with_tilt = true) {
   return out;
 }
 
-double max_error(const std::vector<Pose2D>& a, const std::vector<Pose2D>& b) {
+double max_error(const std::vector<Pose2D>& est, const std::vector<Pose2D>& truth) {
   double m = 0.0;
-  for (std::size_t i = 0; i < a.size() && i < b.size(); ++i) {
-    m = std::max(m, std::hypot(a[i].x_m - b[i].x_m, a[i].y_m - b[i].y_m));
-  }
+  (void)ate_rms(est, truth, &m);
   return m;
 }
 
