@@ -29,6 +29,27 @@ bool line_normal(double a, double b, double c, Eigen::Vector2d& normal, double& 
 
 }  // namespace
 
+int level_scan(core::LaserScan& scan, const ScanPointsOptions& options,
+               const LaserTilt& tilt) noexcept {
+  if (scan.count < 0 || scan.count > core::LaserScan::kMaxBeams) return 0;
+  const bool reject_floor = tilt.origin_height_m > 0.0;
+  int floor_hits = 0;
+  for (int i = 0; i < scan.count; ++i) {
+    float& range = scan.ranges_m[static_cast<std::size_t>(i)];
+    const auto r = static_cast<double>(range);
+    if (!std::isfinite(r) || r <= 0.0) continue;
+    const auto a = static_cast<double>(scan.angle(i));
+    const Eigen::Vector3d d = tilt.level_R_laser * Eigen::Vector3d(std::cos(a), std::sin(a), 0.0);
+    if (reject_floor && tilt.origin_height_m + r * d.z() < options.min_hit_height_m) {
+      range = core::LaserScan::kInvalid;
+      ++floor_hits;
+      continue;
+    }
+    range = static_cast<float>(r * std::hypot(d.x(), d.y()));
+  }
+  return floor_hits;
+}
+
 ScanPointsStatus extract_scan_points(const core::LaserScan& scan, const ScanPointsOptions& options,
                                      ScanPoints& out, const LaserTilt& tilt) {
   out.clear();

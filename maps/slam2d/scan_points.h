@@ -75,6 +75,13 @@ struct ScanPoints {
   }
 };
 
+/// Makes `scan` planar in place for a 2D occupancy grid (the laser map): each return's range
+/// becomes the length of its projection on the floor plane under `tilt`, and the floor hits
+/// (see ScanPointsOptions::min_hit_height_m) become invalid, so a pitched laser leaves no
+/// phantom walls in the map. Returns the number of floor hits. Real-time safe.
+int level_scan(core::LaserScan& scan, const ScanPointsOptions& options,
+               const LaserTilt& tilt) noexcept;
+
 /// Extracts the usable readings of `scan` into `out` (cleared first), levelled by `tilt`, and
 /// fits their normals. Not real-time safe (see the file comment).
 ScanPointsStatus extract_scan_points(const core::LaserScan& scan, const ScanPointsOptions& options,

@@ -206,6 +206,10 @@ class Slam2D {
   LoopDecision add_loop_closure(int from, int to, const core::Pose2D& measurement,
                                 const Eigen::Matrix3d& covariance);
 
+  /// The laser's tilt (levelling rotation and height, from the options' mount) for a base
+  /// tilt: what add_scan levels with, for level_scan() on the scans kept for the laser map.
+  [[nodiscard]] LaserTilt laser_tilt(const BaseTilt& tilt) const;
+
   // --- results ---
   [[nodiscard]] int node_count() const noexcept { return graph_.node_count(); }
   [[nodiscard]] int scan_count() const noexcept { return static_cast<int>(scans_.size()); }
@@ -248,7 +252,6 @@ class Slam2D {
     core::Pose2D relative;  // pose of the scan in its node's frame
   };
 
-  [[nodiscard]] LaserTilt laser_tilt(const BaseTilt& tilt) const;
   /// Rebuilds the local map over the region the current scan can reach from `prior`.
   void rebuild_local_map(const core::Pose2D& prior);
   void build_chain_map(int first, int last, const Eigen::Vector2d& lo, const Eigen::Vector2d& hi,

@@ -129,6 +129,29 @@ TEST(ScanPoints, DroopingBeamIsAFloorHitBothSidesOfTheMinimumHeight) {
   EXPECT_EQ(p.size(), 1);
 }
 
+TEST(ScanPoints, LevelScanShortensPitchedReturnsAndInvalidatesFloorHits) {
+  const double threshold_m = (0.30 - 0.10) / std::sin(4.76 * kDeg);
+  core::LaserScan s;
+  s.angle_min_rad = 0.0f;
+  s.angle_increment_rad = static_cast<float>(std::numbers::pi);  // forward, backward
+  s.count = 2;
+  for (const double back_m : {threshold_m - 0.05, threshold_m + 0.05}) {
+    s.ranges_m[0] = 5.0f;
+    s.ranges_m[1] = static_cast<float>(back_m);
+    const int floor = level_scan(s, {}, ramp_tilt(0.30));
+    const bool is_floor = back_m > threshold_m;
+    EXPECT_EQ(floor, is_floor ? 1 : 0) << back_m;
+    EXPECT_NEAR(s.ranges_m[0], 5.0 * std::cos(4.76 * kDeg), 1e-5);
+    EXPECT_EQ(std::isnan(s.ranges_m[1]), is_floor) << back_m;
+  }
+  // Level and height unknown: ranges unchanged.
+  s.ranges_m[0] = 5.0f;
+  s.ranges_m[1] = 20.0f;
+  EXPECT_EQ(level_scan(s, {}, LaserTilt{}), 0);
+  EXPECT_FLOAT_EQ(s.ranges_m[0], 5.0f);
+  EXPECT_FLOAT_EQ(s.ranges_m[1], 20.0f);
+}
+
 TEST(ScanPoints, DropsInvalidAndOutOfRangeReadings) {
   core::LaserScan s;
   s.angle_min_rad = 0.0f;
