@@ -286,7 +286,7 @@ struct MappingConfig {
   double node_min_rotation_deg = 10.0;
   bool loop_closure = true;
   double loop_search_radius_m = 8.0;  // a 30 m laser sees across a room: 8 m apart still overlap
-  double loop_min_travel_m = 4.0;  // close loops before the drift grows
+  double loop_min_travel_m = 4.0;     // close loops before the drift grows
   int frame_queue_capacity = 8;
   friend bool operator==(const MappingConfig&, const MappingConfig&) = default;
 };

@@ -134,8 +134,9 @@ CafeRun run_cafe_tour(const Slam2DOptions& options, bool with_tilt = true) {
       while (odom_history.size() > 200) odom_history.pop_front();
     }
     if (laser.take_scan(scan)) {
-      pending.emplace_back(scan.stamp_ns,
-                           Pending{scan, with_tilt ? BaseTilt{st.roll_rad, st.pitch_rad} : BaseTilt{}});
+      pending.emplace_back(
+          scan.stamp_ns,
+          Pending{scan, with_tilt ? BaseTilt{st.roll_rad, st.pitch_rad} : BaseTilt{}});
     }
     // A scan is processed once odometry newer than it has arrived (interpolation, no
     // extrapolation), as the map/plan thread would.

@@ -124,8 +124,7 @@ TEST(ScanPoints, DroopingBeamIsAFloorHitBothSidesOfTheMinimumHeight) {
   }
   // Forward beams of the same laser rise: never floor hits, however far.
   ScanPoints p;
-  ASSERT_EQ(extract_scan_points(one_beam(0.0, 25.0), o, p, ramp_tilt(0.30)),
-            ScanPointsStatus::kOk);
+  ASSERT_EQ(extract_scan_points(one_beam(0.0, 25.0), o, p, ramp_tilt(0.30)), ScanPointsStatus::kOk);
   EXPECT_EQ(p.size(), 1);
 }
 
