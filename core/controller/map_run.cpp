@@ -392,9 +392,6 @@ Expected<MapRunResult> run_mapping(const drivers::sim::Task& task, const std::st
         anchored = true;
       }
       scans.push_back(sm.scan);
-      // The laser map gets the scan as SLAM saw it: levelled, without the floor hits.
-      (void)maps::slam2d::level_scan(scans.back(), so.points,
-                                     slam.laser_tilt({sm.roll_rad, sm.pitch_rad}));
       scan_stamps.push_back(sm.scan.stamp_ns);
       scan_odom.push_back(sm.odom);
       scan_truth.push_back(pose_at(truth, sm.scan.stamp_ns + o.scan_time_offset_ns,
