@@ -319,7 +319,7 @@ Expected<MapRunResult> run_mapping(const drivers::sim::Task& task, const std::st
     ScanMsg sm;
     while (ch.scans.try_pop(sm)) {
       const auto t0 = std::chrono::steady_clock::now();
-      const auto up = slam.add_scan(sm.scan, sm.odom);
+      const auto up = slam.add_scan(sm.scan, sm.odom, {sm.roll_rad, sm.pitch_rad});
       slam_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       if (up.scan_index < 0) continue;
       if (!anchored) {

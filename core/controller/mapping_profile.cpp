@@ -100,7 +100,7 @@ Expected<MappingProfileResult> run_mapping_profile(
       while (ch.scans.try_pop(sm)) {
         worked = true;
         const double t0 = thread_cpu_s();
-        const auto up = slam.add_scan(sm.scan, sm.odom);
+        const auto up = slam.add_scan(sm.scan, sm.odom, {sm.roll_rad, sm.pitch_rad});
         res.slam_cpu_s += thread_cpu_s() - t0;
         ++res.scans;
         if (up.scan_index < 0) continue;

@@ -79,6 +79,7 @@ maps::slam2d::Slam2DOptions slam_options(const ControllerOptions& o,
                                          const service::MappingConfig& mc) {
   maps::slam2d::Slam2DOptions so;
   so.laser_in_base = laser_in_base(o.mounts);
+  so.laser_height_m = o.mounts.laser_z_m;  // levels scans by the base's tilt, drops floor hits
   so.node_min_travel_m = mc.node_min_travel_m;
   so.node_min_rotation_rad = mc.node_min_rotation_deg * std::numbers::pi / 180.0;
   so.loop_closure = mc.loop_closure;
