@@ -2,9 +2,16 @@
 
 #include <chrono>
 #include <cmath>
+#include <ctime>
 
 namespace incline::core::controller {
 namespace {
+
+double thread_cpu_ms() noexcept {
+  timespec ts{};
+  (void)clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
+}
 
 navigator::PlanStatus to_nav(planning::PlanStatus s) noexcept {
   switch (s) {
@@ -98,6 +105,7 @@ void PlanWorker::answer(const PlanRequestMsg& msg) {
   Point2D goal{req.goal.x_m, req.goal.y_m};
   Point2D start{req.start.x_m, req.start.y_m};
   const auto t0 = std::chrono::steady_clock::now();
+  const double cpu0 = thread_cpu_ms();
   double overlay_ms = 0.0;
   if (req.use_local_obstacles) {
     map_.set_overlay(std::span<const Point2D>(msg.obstacles.data(), msg.obstacle_count));
@@ -120,6 +128,7 @@ void PlanWorker::answer(const PlanRequestMsg& msg) {
   const auto t1 = std::chrono::steady_clock::now();
   rec.status = s;
   rec.time_ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
+  rec.cpu_ms = thread_cpu_ms() - cpu0;
   const auto& st = planner_->stats();
   rec.solve_ms = st.solve_ms;
   rec.smooth_ms = st.smooth_ms;

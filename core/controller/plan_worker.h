@@ -32,7 +32,8 @@ struct PlanRecord {
   bool replan = false;
   std::int64_t stamp_ns = 0;  ///< the request's control-cycle time
   planning::PlanStatus status = planning::PlanStatus::kOk;
-  double time_ms = 0.0;  ///< overlay + search + smoothing, CPU wall time on this thread
+  double time_ms = 0.0;  ///< overlay + search + smoothing, wall time on this thread
+  double cpu_ms = 0.0;   ///< the same interval in this thread's CPU time (load-independent)
   double solve_ms = 0.0;
   double smooth_ms = 0.0;
   double overlay_ms = 0.0;

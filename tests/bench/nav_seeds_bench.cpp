@@ -6,7 +6,8 @@
 //   collisions, stair_entries, deadline_misses, heap_allocs   totals over the 20 runs
 //   avg_speed      mean of the runs' average speed (m/s)
 //   plan_ms        median first-plan time; replan_med_ms / replan_max_ms over every replan
-//                  (task5: after person_1 blocks the path)
+//                  (task5: after person_1 blocks the path), wall time; replan_cpu_max_ms the
+//                  largest in the map/plan thread's CPU time (what load does not inflate)
 // A table per task is also printed on stderr. INCLINE_NAV_SEEDS=N runs seeds 1..N instead;
 // INCLINE_NAV_MAP=DIR runs on that map directory instead of the true maps (e.g. the map the
 // demo's mapping tour built: out/demo/map).
@@ -73,7 +74,7 @@ void BM_TaskSeeds(benchmark::State& state, const std::string& name) {
   for (auto _ : state) {
     int ok = 0;
     std::uint64_t collisions = 0, stairs = 0, misses = 0, allocs = 0;
-    std::vector<double> speeds, first_ms, replan_ms;
+    std::vector<double> speeds, first_ms, replan_ms, replan_cpu_ms;
     std::fprintf(stderr, "%s: seed outcome time_s distance_m speed_mps replans\n", name.c_str());
     for (int seed = 1; seed <= seeds; ++seed) {
       task->seed = static_cast<std::uint64_t>(seed);
@@ -97,6 +98,7 @@ void BM_TaskSeeds(benchmark::State& state, const std::string& name) {
           first = false;
         } else if (p.replan) {
           replan_ms.push_back(p.time_ms);
+          replan_cpu_ms.push_back(p.cpu_ms);
         }
       }
       std::fprintf(stderr, "%s: %2d %-10s %6.1f %6.2f %5.2f %llu\n", name.c_str(), seed,
@@ -116,6 +118,8 @@ void BM_TaskSeeds(benchmark::State& state, const std::string& name) {
     state.counters["replan_med_ms"] = median(replan_ms);
     state.counters["replan_max_ms"] =
         replan_ms.empty() ? 0.0 : *std::max_element(replan_ms.begin(), replan_ms.end());
+    state.counters["replan_cpu_max_ms"] =
+        replan_cpu_ms.empty() ? 0.0 : *std::max_element(replan_cpu_ms.begin(), replan_cpu_ms.end());
     state.counters["deadline_misses"] = static_cast<double>(misses);
     state.counters["heap_allocs"] = static_cast<double>(allocs);
     state.counters["alloc_guard"] = rt::AllocCounter::hook_installed() ? 1 : 0;
