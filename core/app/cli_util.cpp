@@ -1,12 +1,14 @@
 #include "core/app/cli_util.h"
 
-#include <unistd.h>
-
 #include <utility>
+
+#include <unistd.h>
 
 namespace incline::core::app {
 
-bool stdout_is_tty() noexcept { return isatty(STDOUT_FILENO) == 1; }
+bool stdout_is_tty() noexcept {
+  return isatty(STDOUT_FILENO) == 1;
+}
 
 Progress::Progress(std::string label, double total)
     : label_(std::move(label)),

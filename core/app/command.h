@@ -9,11 +9,11 @@
 // arguments or bad input files (throw InputError with a one-line reason naming the file or
 // field), 1 a run that failed.
 
-#include <CLI/CLI.hpp>
-
 #include <functional>
 #include <stdexcept>
 #include <string>
+
+#include <CLI/CLI.hpp>
 
 namespace incline::core::app {
 

@@ -1,11 +1,11 @@
 // incline: one binary, subcommands (../shared/spec/cli.md). The command table is generated
 // from core/app/cmd_*.cpp (see command.h).
 
-#include <CLI/CLI.hpp>
-
 #include <cstdio>
 #include <exception>
 #include <vector>
+
+#include <CLI/CLI.hpp>
 
 #include "core/app/command.h"
 

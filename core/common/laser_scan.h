@@ -14,12 +14,12 @@ struct LaserScan {
   /// UTM-30LX: 1081 beams; room for 0.25° over a full turn.
   static constexpr int kMaxBeams = 1440;
 
-  std::int64_t stamp_ns = 0;        ///< time of the first beam (monotonic or log clock)
-  float angle_min_rad = 0.0f;       ///< angle of beam 0 in the sensor frame, CCW from +x
+  std::int64_t stamp_ns = 0;   ///< time of the first beam (monotonic or log clock)
+  float angle_min_rad = 0.0f;  ///< angle of beam 0 in the sensor frame, CCW from +x
   float angle_increment_rad = 0.0f;
   float range_min_m = 0.0f;
   float range_max_m = 30.0f;
-  int count = 0;                    ///< beams in use, 0..kMaxBeams
+  int count = 0;  ///< beams in use, 0..kMaxBeams
   /// Range per beam in metres; NaN marks an invalid reading (sensor error code, no return).
   std::array<float, kMaxBeams> ranges_m{};
 

@@ -42,16 +42,19 @@ std::string parse_flaser(const std::vector<std::string>& t, CarmenScan& s) {
   int n = 0;
   if (t.size() < 2 || !to_count(t[1], kMaxBeamsInLog, n)) return "bad beam count";
   const std::size_t need = 2 + static_cast<std::size_t>(n) + 7;
-  if (t.size() < need) return "expected " + std::to_string(need) + " fields, got " + std::to_string(t.size());
+  if (t.size() < need)
+    return "expected " + std::to_string(need) + " fields, got " + std::to_string(t.size());
   s.ranges_m.resize(static_cast<std::size_t>(n));
   for (int i = 0; i < n; ++i) {
     double r = 0.0;
-    if (!to_double(t[2 + static_cast<std::size_t>(i)], r)) return "bad range at beam " + std::to_string(i);
+    if (!to_double(t[2 + static_cast<std::size_t>(i)], r))
+      return "bad range at beam " + std::to_string(i);
     s.ranges_m[static_cast<std::size_t>(i)] = static_cast<float>(r);
   }
   double v[7];
   for (std::size_t k = 0; k < 7; ++k) {
-    if (!to_double(t[2 + static_cast<std::size_t>(n) + k], v[k])) return "bad pose or timestamp field";
+    if (!to_double(t[2 + static_cast<std::size_t>(n) + k], v[k]))
+      return "bad pose or timestamp field";
   }
   s.pose = {v[0], v[1], v[2]};
   s.odom = {v[3], v[4], v[5]};
@@ -155,8 +158,7 @@ core::Expected<void> write_trajectory(const std::string& path,
   std::FILE* f = std::fopen(path.c_str(), "w");
   if (f == nullptr) return core::Error{path + ": cannot write"};
   for (const auto& p : points) {
-    std::fprintf(f, "%.6f %.6f %.6f %.6f\n", p.timestamp_s, p.pose.x_m, p.pose.y_m,
-                 p.pose.yaw_rad);
+    std::fprintf(f, "%.6f %.6f %.6f %.6f\n", p.timestamp_s, p.pose.x_m, p.pose.y_m, p.pose.yaw_rad);
   }
   const bool ok = std::fclose(f) == 0;
   if (!ok) return core::Error{path + ": write failed"};

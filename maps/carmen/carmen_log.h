@@ -15,17 +15,17 @@ struct CarmenScan {
   double timestamp_s = 0.0;
   float angle_min_rad = 0.0f;
   float angle_increment_rad = 0.0f;
-  float max_range_m = 0.0f;          ///< 0 when the line does not say (FLASER)
+  float max_range_m = 0.0f;  ///< 0 when the line does not say (FLASER)
   std::vector<float> ranges_m;
-  core::Pose2D pose;                 ///< the laser pose written in the line (x y theta)
-  core::Pose2D odom;                 ///< the odometry pose (odom_x odom_y odom_theta)
-  int line = 0;                      ///< 1-based line number in the file
+  core::Pose2D pose;  ///< the laser pose written in the line (x y theta)
+  core::Pose2D odom;  ///< the odometry pose (odom_x odom_y odom_theta)
+  int line = 0;       ///< 1-based line number in the file
 };
 
 struct CarmenLog {
   std::vector<CarmenScan> scans;
-  int odom_lines = 0;        ///< ODOM lines seen (not used for scans; FLASER carries odometry)
-  int skipped_lines = 0;     ///< malformed lines skipped
+  int odom_lines = 0;     ///< ODOM lines seen (not used for scans; FLASER carries odometry)
+  int skipped_lines = 0;  ///< malformed lines skipped
   std::vector<std::string> warnings;  ///< one per skipped line: "FILE:LINE: reason"
 };
 

@@ -87,9 +87,13 @@ void DistanceField::transform() noexcept {
   const auto uw = static_cast<std::size_t>(w);
   // Columns first, then rows.
   for (int x = 0; x < w; ++x) {
-    for (int y = 0; y < h; ++y) f_[static_cast<std::size_t>(y)] = sq_[static_cast<std::size_t>(y) * uw + static_cast<std::size_t>(x)];
+    for (int y = 0; y < h; ++y)
+      f_[static_cast<std::size_t>(y)] =
+          sq_[static_cast<std::size_t>(y) * uw + static_cast<std::size_t>(x)];
     edt_1d(f_.data(), h, d_.data(), v_.data(), z_.data());
-    for (int y = 0; y < h; ++y) sq_[static_cast<std::size_t>(y) * uw + static_cast<std::size_t>(x)] = d_[static_cast<std::size_t>(y)];
+    for (int y = 0; y < h; ++y)
+      sq_[static_cast<std::size_t>(y) * uw + static_cast<std::size_t>(x)] =
+          d_[static_cast<std::size_t>(y)];
   }
   const auto res = static_cast<float>(geometry_.resolution_m);
   for (int y = 0; y < h; ++y) {

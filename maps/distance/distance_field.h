@@ -13,8 +13,8 @@
 namespace incline::maps {
 
 struct DistanceFieldOptions {
-  bool unknown_is_obstacle = true;   ///< planning treats unknown as blocked; AMCL does not
-  std::int8_t occupied_min = 50;     ///< cells with value >= this are obstacles
+  bool unknown_is_obstacle = true;  ///< planning treats unknown as blocked; AMCL does not
+  std::int8_t occupied_min = 50;    ///< cells with value >= this are obstacles
 };
 
 class DistanceField {

@@ -1,12 +1,12 @@
 #include "maps/grid/map_io.h"
 
-#include <yaml-cpp/yaml.h>
-
 #include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+
+#include <yaml-cpp/yaml.h>
 
 namespace incline::maps {
 namespace {
@@ -179,8 +179,8 @@ core::Expected<OccupancyGrid> load_map(const std::string& yaml_path) {
         } else if (occ < md.free_thresh) {
           v = cell::kFree;
         } else if (md.mode == "scale") {
-          v = static_cast<std::int8_t>(std::lround(
-              99.0 * (occ - md.free_thresh) / (md.occupied_thresh - md.free_thresh)));
+          v = static_cast<std::int8_t>(
+              std::lround(99.0 * (occ - md.free_thresh) / (md.occupied_thresh - md.free_thresh)));
         }
       }
       // The image's top row is the map's highest y.

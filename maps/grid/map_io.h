@@ -24,13 +24,13 @@ core::Expected<GreyImage> read_pgm(const std::string& path);
 core::Expected<void> write_pgm(const std::string& path, const GreyImage& image);
 
 struct MapMetadata {
-  std::string image;               ///< as written in the YAML (relative to the YAML's folder)
+  std::string image;  ///< as written in the YAML (relative to the YAML's folder)
   double resolution_m = 0.05;
   core::Pose2D origin;
   bool negate = false;
   double occupied_thresh = 0.65;
   double free_thresh = 0.196;
-  std::string mode = "trinary";    ///< trinary, scale or raw
+  std::string mode = "trinary";  ///< trinary, scale or raw
 };
 
 /// Loads a map_server YAML and its image. Every missing or malformed field is an error that

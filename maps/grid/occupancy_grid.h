@@ -27,10 +27,10 @@ struct CellIndex {
 
 /// Where a grid sits in the world and how fine it is.
 struct GridGeometry {
-  int width = 0;                 ///< cells along x
-  int height = 0;                ///< cells along y
-  double resolution_m = 0.05;    ///< edge length of one cell
-  core::Pose2D origin;           ///< world pose of the lower-left corner of cell (0,0)
+  int width = 0;               ///< cells along x
+  int height = 0;              ///< cells along y
+  double resolution_m = 0.05;  ///< edge length of one cell
+  core::Pose2D origin;         ///< world pose of the lower-left corner of cell (0,0)
 
   [[nodiscard]] bool contains(CellIndex c) const noexcept {
     return c.x >= 0 && c.y >= 0 && c.x < width && c.y < height;

@@ -1,6 +1,6 @@
-#include <gtest/gtest.h>
-
 #include <numbers>
+
+#include <gtest/gtest.h>
 
 #include "core/common/pose2d.h"
 

@@ -1,10 +1,10 @@
-#include <gtest/gtest.h>
-
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <numbers>
+
+#include <gtest/gtest.h>
 
 #include "maps/carmen/carmen_log.h"
 

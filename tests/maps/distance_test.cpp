@@ -1,7 +1,7 @@
-#include <gtest/gtest.h>
-
 #include <cmath>
 #include <random>
+
+#include <gtest/gtest.h>
 
 #include "maps/distance/distance_field.h"
 
@@ -32,7 +32,7 @@ TEST(DistanceField, SingleObstacleGivesEuclideanDistance) {
   EXPECT_FLOAT_EQ(df.distance_m({5, 5}), 0.0f);
   EXPECT_NEAR(df.distance_m({8, 9}), 0.5f, 1e-6f);  // 3-4-5 triangle
   EXPECT_NEAR(df.distance_m({19, 5}), 1.4f, 1e-6f);
-  EXPECT_FLOAT_EQ(df.distance_m({-1, 0}), 0.0f);    // outside is an obstacle
+  EXPECT_FLOAT_EQ(df.distance_m({-1, 0}), 0.0f);  // outside is an obstacle
 }
 
 TEST(DistanceField, NoObstacleIsInfinite) {
@@ -59,7 +59,8 @@ TEST(DistanceField, MatchesBruteForceOnRandomGrids) {
     OccupancyGrid g(GridGeometry{size(rng), size(rng), 0.05, {}}, cell::kFree);
     std::bernoulli_distribution occ(0.08);
     std::bernoulli_distribution unk(0.04);
-    for (auto& c : g.data()) c = occ(rng) ? cell::kOccupied : (unk(rng) ? cell::kUnknown : cell::kFree);
+    for (auto& c : g.data())
+      c = occ(rng) ? cell::kOccupied : (unk(rng) ? cell::kUnknown : cell::kFree);
     DistanceField df(g.geometry());
     ASSERT_TRUE(df.compute(g));
     for (int y = 0; y < g.height(); ++y) {

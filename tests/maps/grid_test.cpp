@@ -1,7 +1,7 @@
-#include <gtest/gtest.h>
-
 #include <filesystem>
 #include <fstream>
+
+#include <gtest/gtest.h>
 
 #include "maps/grid/map_io.h"
 #include "maps/grid/occupancy_grid.h"
@@ -14,9 +14,10 @@ namespace fs = std::filesystem;
 class MapIoTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("incline_grid_test_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) +
-            "_" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    dir_ =
+        fs::temp_directory_path() /
+        ("incline_grid_test_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) +
+         "_" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::create_directories(dir_);
   }
   void TearDown() override { fs::remove_all(dir_); }
@@ -64,8 +65,9 @@ TEST_F(MapIoTest, RoundTripKeepsCellsAndGeometry) {
 TEST_F(MapIoTest, ThresholdsAndNegate) {
   // Pixels 0 (black), 100, 240, 255 with default thresholds: occ = (255-p)/255.
   write("t.pgm", std::string("P5\n4 1\n255\n") + std::string("\x00\x64\xf0\xff", 4));
-  write("t.yaml", "image: t.pgm\nresolution: 0.1\norigin: [0, 0, 0]\nnegate: 0\n"
-                  "occupied_thresh: 0.65\nfree_thresh: 0.196\n");
+  write("t.yaml",
+        "image: t.pgm\nresolution: 0.1\norigin: [0, 0, 0]\nnegate: 0\n"
+        "occupied_thresh: 0.65\nfree_thresh: 0.196\n");
   auto g = load_map(path("t.yaml"));
   ASSERT_TRUE(g) << g.error();
   EXPECT_EQ(g->at(0, 0), cell::kOccupied);  // occ 1.0
