@@ -307,12 +307,7 @@ Expected<MapRunResult> run_mapping(const drivers::sim::Task& task, const std::st
     } else {
       cmd = teleop.update(tp.pose.planar(), dt_s);
     }
-    JoystickMsg& j = ch.joystick.write_buffer();
-    j.seq = ++joy_seq;
-    j.stamp_ns = clock.now_ns();
-    j.v_mps = cmd.v_mps;
-    j.w_radps = cmd.w_radps;
-    ch.joystick.publish();
+    publish_stick(ch, ++joy_seq, clock.now_ns(), cmd);
     exec.run_cycle();
 
     // --- the map/plan thread's work, answered before time moves on (lockstep) ---

@@ -183,12 +183,7 @@ Expected<MappingProfileResult> run_mapping_profile(
       const auto tp = sim.evaluation().latest();
       const auto cmd = teleop.update(tp.pose.planar(), dt_s);
       res.tour_finished = cmd.done;
-      JoystickMsg& j = ch.joystick.write_buffer();
-      j.seq = ++seq;
-      j.stamp_ns = clock.now_ns();
-      j.v_mps = cmd.v_mps;
-      j.w_radps = cmd.w_radps;
-      ch.joystick.publish();
+      publish_stick(ch, ++seq, clock.now_ns(), cmd);
       LogEvent e;
       while (ch.log.try_pop(e)) {
       }

@@ -24,6 +24,16 @@ void QueueCloudSink::publish(const drivers::rgbd::PointCloud& cloud,
   q_.publish(f);
 }
 
+void publish_stick(Channels& ch, std::uint64_t seq, std::int64_t now_ns,
+                   const drivers::sim::TeleopCommand& cmd) noexcept {
+  JoystickMsg& j = ch.joystick.write_buffer();
+  j.seq = seq;
+  j.stamp_ns = now_ns;
+  j.v_mps = cmd.v_mps;
+  j.w_radps = cmd.w_radps;
+  ch.joystick.publish();
+}
+
 maps::CloudQueueOptions cloud_queue_options(const service::MappingConfig& mc,
                                             const drivers::rgbd::CameraInfo& camera,
                                             int decimation) {

@@ -18,6 +18,7 @@
 #include "drivers/rgbd/depth_source.h"
 #include "drivers/sim/loopback.h"
 #include "drivers/sim/task.h"
+#include "drivers/sim/teleop.h"
 #include "maps/octree/cloud_queue.h"
 #include "maps/octree/octree_mapper.h"
 #include "maps/slam2d/slam2d.h"
@@ -55,6 +56,11 @@ struct MappingRig {
 [[nodiscard]] Expected<MappingRig> make_mapping_rig(const drivers::sim::Task& task,
                                                     const ControllerOptions& o,
                                                     const service::MappingConfig& mc);
+
+/// The tele-operator's stick command into the joystick mailbox (the only writer). Real-time
+/// safe.
+void publish_stick(Channels& ch, std::uint64_t seq, std::int64_t now_ns,
+                   const drivers::sim::TeleopCommand& cmd) noexcept;
 
 /// Queue slots from the config, slot size from the camera and the cloud decimation.
 [[nodiscard]] maps::CloudQueueOptions cloud_queue_options(const service::MappingConfig& mc,
