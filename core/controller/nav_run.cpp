@@ -4,6 +4,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <thread>
@@ -284,6 +285,19 @@ Expected<NavRunResult> run_navigation(const drivers::sim::Task& task, const MapB
   const auto tally = ev.safety();
   res.safety_events = tally.events;
   res.plans = worker.records();
+  if (opt.log) {
+    // The planner's side of every request (the control loop logged the requests).
+    for (const auto& p : res.plans) {
+      char line[200];
+      (void)std::snprintf(line, sizeof line,
+                          "    plan %u%s: %s in %.2f ms (CPU %.2f ms: overlay %.2f, search %.2f, "
+                          "smoothing %.2f), %lld iterations, %u obstacle points",
+                          p.request_id, p.replan ? " (replan)" : "", planning::to_string(p.status),
+                          p.time_ms, p.cpu_ms, p.overlay_ms, p.solve_ms, p.smooth_ms,
+                          static_cast<long long>(p.iterations), p.obstacle_points);
+      opt.log(line);
+    }
+  }
   auto rel_s = [&](std::int64_t t) { return static_cast<double>(t - sim_start_ns) * kNsToS; };
 
   service::RunReport& r = res.report;
