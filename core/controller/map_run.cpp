@@ -274,8 +274,8 @@ Expected<MapRunResult> run_mapping(const drivers::sim::Task& task, const std::st
   std::uint64_t inserted = 0;
   std::uint64_t skipped = 0;
   CameraPoseError cam_err;  // online SLAM placement against the truth, per cloud
-  Eigen::Isometry3f last_inserted = Eigen::Isometry3f::Identity();
-  double last_insert_s = -1e9;
+  InsertGate gate(
+      {opt.insert_min_translation_m, opt.insert_min_rotation_rad, opt.insert_max_interval_s});
   bool finished = false;
   double slam_s = 0.0;
   double octree_s = 0.0;
@@ -360,20 +360,11 @@ Expected<MapRunResult> run_mapping(const drivers::sim::Task& task, const std::st
         sensor_in_map = correction() * f->sensor_in_map;
         cam_err.add(sensor_in_map, truth_camera);
       }
-      const double moved_m =
-          static_cast<double>((sensor_in_map.translation() - last_inserted.translation()).norm());
-      const double turned_rad = static_cast<double>(
-          Eigen::AngleAxisf(sensor_in_map.linear().transpose() * last_inserted.linear()).angle());
-      const bool moved = moved_m >= opt.insert_min_translation_m ||
-                         turned_rad >= opt.insert_min_rotation_rad ||
-                         t_s - last_insert_s >= opt.insert_max_interval_s;
-      if (moved) {
+      if (gate.admit(sensor_in_map, t_s)) {
         f->sensor_in_map = sensor_in_map;
         const auto t0 = std::chrono::steady_clock::now();
         (void)mapper.integrate(*f);
         octree_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        last_inserted = sensor_in_map;
-        last_insert_s = t_s;
         ++inserted;
       } else {
         ++skipped;

@@ -89,8 +89,7 @@ Expected<MappingProfileResult> run_mapping_profile(
     Pose2D anchor;
     Pose2D last_odom;
     int last_scan = -1;
-    Eigen::Isometry3f last_inserted = Eigen::Isometry3f::Identity();
-    double last_insert_s = -1e9;
+    InsertGate gate;
     auto last_traverse = std::chrono::steady_clock::now();
     for (;;) {
       // Read before draining, so that what was queued before the stop is still taken in.
@@ -121,15 +120,9 @@ Expected<MappingProfileResult> run_mapping_profile(
         const Pose2D base = compose(compose(anchor, slam.scan_pose(last_scan)), base_in_laser);
         const Eigen::Isometry3f in_map =
             planar_isometry(compose(base, inverse(last_odom))) * f->sensor_in_map;
-        const double moved_m =
-            static_cast<double>((in_map.translation() - last_inserted.translation()).norm());
-        const double turned_rad = static_cast<double>(
-            Eigen::AngleAxisf(in_map.linear().transpose() * last_inserted.linear()).angle());
-        if (moved_m >= 0.10 || turned_rad >= 0.10 || f->stamp_s - last_insert_s >= 1.0) {
+        if (gate.admit(in_map, f->stamp_s)) {
           f->sensor_in_map = in_map;
           (void)mapper.integrate(*f);
-          last_inserted = in_map;
-          last_insert_s = f->stamp_s;
           ++res.clouds_inserted;
         } else {
           ++res.clouds_skipped;

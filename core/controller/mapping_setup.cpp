@@ -24,6 +24,20 @@ void QueueCloudSink::publish(const drivers::rgbd::PointCloud& cloud,
   q_.publish(f);
 }
 
+bool InsertGate::admit(const Eigen::Isometry3f& camera_in_map, double t_s) noexcept {
+  const double moved_m =
+      static_cast<double>((camera_in_map.translation() - last_.translation()).norm());
+  const double turned_rad = static_cast<double>(
+      Eigen::AngleAxisf(camera_in_map.linear().transpose() * last_.linear()).angle());
+  if (moved_m < o_.min_translation_m && turned_rad < o_.min_rotation_rad &&
+      t_s - last_s_ < o_.max_interval_s) {
+    return false;
+  }
+  last_ = camera_in_map;
+  last_s_ = t_s;
+  return true;
+}
+
 void publish_stick(Channels& ch, std::uint64_t seq, std::int64_t now_ns,
                    const drivers::sim::TeleopCommand& cmd) noexcept {
   JoystickMsg& j = ch.joystick.write_buffer();

@@ -57,6 +57,28 @@ struct MappingRig {
                                                     const ControllerOptions& o,
                                                     const service::MappingConfig& mc);
 
+/// Which clouds go into the octree: one when the camera moved or turned enough since the last
+/// inserted one, or after a maximum interval (the camera runs at 30 Hz; neighbouring frames add
+/// little). Real-time safe.
+class InsertGate {
+ public:
+  struct Options {
+    double min_translation_m = 0.10;
+    double min_rotation_rad = 0.10;
+    double max_interval_s = 1.0;
+  };
+  InsertGate() noexcept = default;
+  explicit InsertGate(const Options& o) noexcept : o_(o) {}
+  /// True (and the pose and time remembered) when the cloud at `camera_in_map`, `t_s` is to be
+  /// inserted.
+  bool admit(const Eigen::Isometry3f& camera_in_map, double t_s) noexcept;
+
+ private:
+  Options o_;
+  Eigen::Isometry3f last_ = Eigen::Isometry3f::Identity();
+  double last_s_ = -1e9;
+};
+
 /// The tele-operator's stick command into the joystick mailbox (the only writer). Real-time
 /// safe.
 void publish_stick(Channels& ch, std::uint64_t seq, std::int64_t now_ns,
