@@ -369,13 +369,17 @@ Ground analyse_columns(const VoxelColumns& cols, const TraverseOptions& o) {
       }
     }
   }
-  // 4b. Overhang closing. A thin horizontal top that straddles a voxel boundary (a table top at
-  // 0.69-0.72 m) is seen from below only: its hits fall in the row under the boundary, which the
-  // rays passing under the top also cross (most of that voxel is free space), so patches of the
-  // top read free with nothing observed above. A ground column whose observed free space ends
-  // (unknown above) within a row of the height of overhangs on both sides of it, along one of
-  // the four axes within kOverhangFillCells, is under the same top: an obstacle. Both sides, so
-  // that the unobserved shadow behind a top's far edge (one side only) stays floor.
+  // 4b. Overhang closing. A table top seen from below only is observed in patches: a thin top
+  // that straddles a voxel boundary (0.69-0.72 m) puts its hits in the row under the boundary,
+  // which the rays passing under the top also cross, so patches of it read free with nothing
+  // observed above; a top seen from afar at a grazing angle gets sparse hits (one every few
+  // decimeters along the view) and the columns between them were observed only near the floor
+  // (rays to the floor under the top). A ground column whose observed free space ends (unknown
+  // above) at or below the height of overhangs on both sides of it, along one of the four axes
+  // within kOverhangFillCells, could not have seen that top: it is under it, an obstacle. The
+  // way to each overhang runs through columns that are unobserved at its height too (ground
+  // with a ceiling at most one row above it, or nothing observed at all). Both sides, so that
+  // the unobserved shadow behind a top's far edge (one side only) stays floor.
   {
     std::vector<std::size_t> closed;
     for (int y = 0; y < g.h; ++y) {
@@ -383,15 +387,16 @@ Ground analyse_columns(const VoxelColumns& cols, const TraverseOptions& o) {
         const std::size_t i = g.at(x, y);
         if (g.kind[i] != Kind::kGround || ceiling[i] == kNoRow) continue;
         const auto reaches = [&](int dx, int dy) {
+          int highest_ceiling = ceiling[i];
           for (int k = 1; k <= kOverhangFillCells; ++k) {
             if (!g.inside(x + k * dx, y + k * dy)) return false;
             const std::size_t j = g.at(x + k * dx, y + k * dy);
-            if (overhang[j] != kNoRow) return std::abs(overhang[j] - ceiling[i]) <= 1;
-            // Only through columns under the same unobserved ceiling.
-            if (g.kind[j] != Kind::kGround || ceiling[j] == kNoRow ||
-                std::abs(ceiling[j] - ceiling[i]) > 1) {
-              return false;
+            if (overhang[j] != kNoRow) {
+              return overhang[j] >= highest_ceiling - 1 && overhang[j] - g.row[i] <= robot_rows;
             }
+            if (g.kind[j] == Kind::kUnknown) continue;
+            if (g.kind[j] != Kind::kGround || ceiling[j] == kNoRow) return false;
+            highest_ceiling = std::max(highest_ceiling, ceiling[j]);
           }
           return false;
         };
