@@ -810,31 +810,40 @@ struct Classifier {
     const int diameter = static_cast<int>(std::lround(2.0 * o.footprint_radius_m / r * kOrtho));
     Geodesic geo(g);
     // Distances along the seeds' own surface level (within a step of the seed's height), so
-    // that a rise's foot on the floor does not reach round the end of a ramp's side drop.
-    const auto own_level = [&](const std::vector<std::size_t>& seeds) {
-      std::vector<int> best(n, kInf);
+    // that a rise's foot on the floor does not reach round the end of a ramp's side drop. A
+    // tread is between a drop-top and a rise-foot of one surface: the two within a step of each
+    // other's height. A ramp's low side, where its drop to the floor grows from one step to two,
+    // has cells within a step of both a drop-top (two rows up) and that drop's own foot (on the
+    // floor): not a tread, since the top and the foot are a step apart.
+    const auto rows_of = [&](const std::vector<std::size_t>& seeds) {
       std::vector<int> levels;
       for (std::size_t i : seeds) levels.push_back(g.row[i]);
       std::sort(levels.begin(), levels.end());
       levels.erase(std::unique(levels.begin(), levels.end()), levels.end());
-      std::vector<std::size_t> sub;
-      for (int z : levels) {
-        sub.clear();
-        for (std::size_t i : seeds) {
-          if (g.row[i] == z) sub.push_back(i);
-        }
-        const auto& dist = geo.run(
-            sub, diameter, [&](std::size_t j) { return std::abs(g.row[j] - z) <= g.step_rows; });
-        for (std::size_t i = 0; i < n; ++i) best[i] = std::min(best[i], dist[i]);
-      }
-      return best;
+      return levels;
     };
-    const std::vector<int> dt = own_level(tops);
-    const std::vector<int> df = own_level(feet);
-    for (std::size_t i = 0; i < n; ++i) {
-      // Centre-to-centre between the edge cells, plus one cell: edge to edge.
-      if (g.ground(i) && dt[i] != kInf && df[i] != kInf && dt[i] + df[i] + kOrtho < diameter) {
-        tread[i] = 1;
+    std::vector<std::size_t> sub;
+    const auto run_level = [&](const std::vector<std::size_t>& seeds,
+                               int z) -> const std::vector<int>& {
+      sub.clear();
+      for (std::size_t i : seeds) {
+        if (g.row[i] == z) sub.push_back(i);
+      }
+      return geo.run(sub, diameter,
+                     [&](std::size_t j) { return std::abs(g.row[j] - z) <= g.step_rows; });
+    };
+    std::vector<std::pair<int, std::vector<int>>> foot_dist;  // (foot row, distances)
+    for (int z : rows_of(feet)) foot_dist.emplace_back(z, run_level(feet, z));
+    for (int zt : rows_of(tops)) {
+      const std::vector<int>& dt = run_level(tops, zt);
+      for (const auto& [zf, df] : foot_dist) {
+        if (std::abs(zf - zt) > g.step_rows) continue;
+        for (std::size_t i = 0; i < n; ++i) {
+          // Centre-to-centre between the edge cells, plus one cell: edge to edge.
+          if (g.ground(i) && dt[i] != kInf && df[i] != kInf && dt[i] + df[i] + kOrtho < diameter) {
+            tread[i] = 1;
+          }
+        }
       }
     }
     // Treads of a few cells are noise at the foot of a face, not a staircase to guard.
