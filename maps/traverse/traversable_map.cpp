@@ -97,6 +97,9 @@ constexpr int kGroundGap = 2;  // unknown voxels allowed between a ground voxel 
 // up to this many cells (0.30 m) from either side.
 constexpr int kOverhangMinRows = 3;
 constexpr int kOverhangFillCells = 6;
+// A gap in a slope region's side at most this many cells deep (between two parts of the region
+// along the side's normal) is a notch, not a side.
+constexpr int kNotchCells = 4;
 constexpr std::size_t kMinSlopeCells = 20;  // 0.05 m² at 0.05 m
 // The gentlest slope a level band can belong to (at d = 0.05 m one level spans 1.4 m); a 4°
 // ramp's levels are 0.72 m wide.
@@ -687,8 +690,16 @@ struct Classifier {
     for (std::size_t i = 0; i < n; ++i) {
       if (tread[i] != 0 || narrow[i] != 0) gentle[i] = steep[i] = 0;
     }
+    // Cells already untraversable for another reason: a slope's side that reads as a step,
+    // steep or stairs is an edge without the band.
+    std::vector<std::uint8_t> blocked(n, 0);
+    for (std::size_t i = 0; i < n; ++i) {
+      blocked[i] = static_cast<std::uint8_t>(
+          g.kind[i] == Kind::kObstacle || g.kind[i] == Kind::kFace || tread[i] != 0 ||
+          narrow[i] != 0 || steep[i] != 0 || step[i] != 0 || stair_top[i] != 0);
+    }
     std::vector<std::uint8_t> slope_edge(n, 0);
-    slope_regions(gentle, steep, slope_edge);
+    slope_regions(gentle, steep, blocked, slope_edge);
 
     for (std::size_t i = 0; i < n; ++i) {
       if (!g.ground(i)) continue;
@@ -903,6 +914,7 @@ struct Classifier {
   // along the fall line (gentle: downhill only, to the foot of the slope; steep: both ways);
   // the gentle regions' lateral boundary gets the side-edge band.
   void slope_regions(std::vector<std::uint8_t>& gentle, std::vector<std::uint8_t>& steep,
+                     const std::vector<std::uint8_t>& blocked,
                      std::vector<std::uint8_t>& slope_edge) {
     const std::size_t n = size();
     std::vector<int> comp(n, -1);
@@ -988,33 +1000,58 @@ struct Classifier {
         for (std::size_t i : members) mask[i] = 1;
         if (is_steep) continue;
         // Lateral boundary: a neighbour outside the region across the fall line (for the uphill
-        // extension, one that is not ground of the same surface: a side, not the plateau).
-        std::vector<std::size_t> edge;
+        // extension, one that is not ground of the same surface: a side, not the plateau), with
+        // no cell of the region a few cells further out that way (a notch in the region's end,
+        // where the downhill extensions of neighbouring rows reach the foot at different
+        // places, is not a side). The band is measured from the slope's actual side: cells
+        // outside it that are already untraversable (its side reads as a step, steep or stairs
+        // there) count towards the band's width.
+        const int units = static_cast<int>(std::lround(o.slope_edge_band_m / r * kOrtho));
+        if (units <= 0) continue;
+        const int band_cells = (units + kOrtho - 1) / kOrtho;
+        std::vector<std::vector<std::size_t>> edge(static_cast<std::size_t>(band_cells));
         for (std::size_t m_i = 0; m_i < members.size(); ++m_i) {
           const std::size_t i = members[m_i];
           const bool uphill_part = m_i >= n_downhill;
           int x = 0;
           int y = 0;
           cell_xy(i, x, y);
-          bool lateral = false;
-          for (int k = 0; k < 4 && !lateral; ++k) {
+          int cover = band_cells;  // the fewest blocked cells outside along a lateral side
+          for (int k = 0; k < 4; ++k) {
             const Nbr& nb = kNbr8[static_cast<std::size_t>(k)];
             if (std::abs(nb.dx * ux + nb.dy * uy) >= 0.5) continue;
             if (!g.inside(x + nb.dx, y + nb.dy)) {
-              lateral = true;
+              cover = 0;
               continue;
             }
             const std::size_t j = g.at(x + nb.dx, y + nb.dy);
             if (region[j] == id) continue;
-            lateral = !uphill_part || !g.joined(i, j);
+            if (uphill_part && g.joined(i, j)) continue;
+            bool notch = false;
+            for (int k2 = 2; k2 <= kNotchCells && !notch; ++k2) {
+              if (!g.inside(x + k2 * nb.dx, y + k2 * nb.dy)) break;
+              notch = region[g.at(x + k2 * nb.dx, y + k2 * nb.dy)] == id;
+            }
+            if (notch) continue;
+            int c = 0;
+            while (c < band_cells) {
+              const int qx = x + (c + 1) * nb.dx;
+              const int qy = y + (c + 1) * nb.dy;
+              if (!g.inside(qx, qy) || blocked[g.at(qx, qy)] == 0) break;
+              ++c;
+            }
+            cover = std::min(cover, c);
           }
-          if (lateral) edge.push_back(i);
+          if (cover < band_cells) edge[static_cast<std::size_t>(cover)].push_back(i);
         }
-        const int units = static_cast<int>(std::lround(o.slope_edge_band_m / r * kOrtho));
-        if (edge.empty() || units <= 0) continue;
-        const auto& dist = geo.run(edge, units, [&](std::size_t j) { return region[j] == id; });
-        for (std::size_t i : members) {
-          if (dist[i] < units) slope_edge[i] = 1;
+        for (int c = 0; c < band_cells; ++c) {
+          const auto& seeds = edge[static_cast<std::size_t>(c)];
+          const int reach = units - c * kOrtho;
+          if (seeds.empty() || reach <= 0) continue;
+          const auto& dist = geo.run(seeds, reach, [&](std::size_t j) { return region[j] == id; });
+          for (std::size_t i : members) {
+            if (dist[i] < reach) slope_edge[i] = 1;
+          }
         }
       }
     }
