@@ -1000,10 +1000,10 @@ struct Classifier {
         for (std::size_t i : members) mask[i] = 1;
         if (is_steep) continue;
         // Lateral boundary: a neighbour outside the region across the fall line (for the uphill
-        // extension, one that is not ground of the same surface: a side, not the plateau), with
-        // no cell of the region a few cells further out that way (a notch in the region's end,
-        // where the downhill extensions of neighbouring rows reach the foot at different
-        // places, is not a side). The band is measured from the slope's actual side: cells
+        // extension, one that is not ground of the same surface: a side, not the plateau); for
+        // the downhill extension, with no cell of the region a few cells further out that way (a
+        // notch in the region's foot, where the extensions of neighbouring rows reach the floor
+        // at different places, is not a side). The band is measured from the slope's actual side: cells
         // outside it that are already untraversable (its side reads as a step, steep or stairs
         // there) count towards the band's width.
         const int units = static_cast<int>(std::lround(o.slope_edge_band_m / r * kOrtho));
@@ -1013,6 +1013,7 @@ struct Classifier {
         for (std::size_t m_i = 0; m_i < members.size(); ++m_i) {
           const std::size_t i = members[m_i];
           const bool uphill_part = m_i >= n_downhill;
+          const bool downhill_part = m_i >= n_core && !uphill_part;
           int x = 0;
           int y = 0;
           cell_xy(i, x, y);
@@ -1028,16 +1029,22 @@ struct Classifier {
             if (region[j] == id) continue;
             if (uphill_part && g.joined(i, j)) continue;
             bool notch = false;
-            for (int k2 = 2; k2 <= kNotchCells && !notch; ++k2) {
+            for (int k2 = 2; downhill_part && k2 <= kNotchCells && !notch; ++k2) {
               if (!g.inside(x + k2 * nb.dx, y + k2 * nb.dy)) break;
               notch = region[g.at(x + k2 * nb.dx, y + k2 * nb.dy)] == id;
             }
             if (notch) continue;
+            // Blocked cells of the slope's own surface only (joined to it, ground): not a wall
+            // or the floor beside a raised slope.
             int c = 0;
+            std::size_t prev = i;
             while (c < band_cells) {
               const int qx = x + (c + 1) * nb.dx;
               const int qy = y + (c + 1) * nb.dy;
-              if (!g.inside(qx, qy) || blocked[g.at(qx, qy)] == 0) break;
+              if (!g.inside(qx, qy)) break;
+              const std::size_t q = g.at(qx, qy);
+              if (blocked[q] == 0 || !g.ground(q) || !g.joined(prev, q)) break;
+              prev = q;
               ++c;
             }
             cover = std::min(cover, c);
