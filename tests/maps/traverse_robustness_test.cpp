@@ -154,8 +154,10 @@ TEST(TraverseRobustness, CafeShiftedOrTiltedKeepsItsClasses) {
 }
 
 // Known gap, kept at the target and disabled so that it shows: tilted 0.2° along the ramp, a
-// false staircase appears at the ramp's south side near its foot (ramp_traversable 0.929), and
-// the ramp edges move by up to 0.05 between variants (0.936-0.985, all above 0.9).
+// false staircase (treads and a stair-top band) still appears at the ramp's south side near its
+// foot, where the tilted floor beside it crosses a voxel row (ramp_traversable 0.933, was 0.929;
+// 1.000 in the other four variants), and the ramp edges move by up to 0.06 between variants
+// (0.924-0.985, all above 0.9).
 TEST(TraverseRobustness, DISABLED_CafeShiftedOrTiltedKeepsItsRampScores) {
   const Results& r = results();
   for (std::size_t i = 0; i < r.scores.size(); ++i) {

@@ -408,11 +408,10 @@ TEST(TraverseScenes, RampsOfFourTwelveAndFifteenDegrees) {
   }
 }
 
-// Known gap, kept at the target and disabled so that it shows: the 8° ramp (below theta = 10°
-// by 2°) measures ramp_traversable 0.915 in this hall (0.904 before slopes were extended uphill)
-// (the 8° ramp of the voxel-exact test and the café's 4.8° ramp pass); its edges 0.96 and the floor
-// 0.978 meet their bounds.
-TEST(TraverseScenes, DISABLED_RampOfEightDegreesIsTraversable) {
+// The 8° ramp (below theta = 10° by 2°): its low sides, where the side drop grows from one step
+// to two, once read as stairs and steep, and the side band was then measured from inside them
+// (ramp_traversable 0.915); measured 1.000, edges 0.988, floor 0.976.
+TEST(TraverseScenes, RampOfEightDegreesIsTraversable) {
   const auto m = ramp_scene(8.0);
   EXPECT_GE(m.score.ramp_traversable.fraction(), 0.95);
   EXPECT_GE(m.score.ramp_edges_occupied.fraction(), 0.9);
@@ -460,11 +459,12 @@ TEST(TraverseScenes, TablesAndDropOffs) {
   EXPECT_EQ(drop.fraction(), 1.0);
 }
 
-// Known gap, kept at the target and disabled so that it shows: t2's top (0.69-0.72 m) straddles
-// the voxel rows at 0.70 m; the rays that rise to its underside at a few degrees run in the row
-// below it and clear much of its south half: obstacles_occupied 0.865 with the capped grazing
-// margin for flat rays and the overhang closing (0.709 without; t1 alone passes above).
-TEST(TraverseScenes, DISABLED_TableTopAcrossAVoxelBoundaryIsOccupied) {
+// t2's top (0.69-0.72 m) straddles the voxel rows at 0.70 m; the rays that rise to its underside
+// at a few degrees run in the row below it and clear much of its south half, and the columns
+// between its sparse hits are observed only near the floor: the overhang closing treats them as
+// under the top (obstacles_occupied 0.865 when it required the columns' observation to end
+// within a row of the top; measured 0.962).
+TEST(TraverseScenes, TableTopAcrossAVoxelBoundaryIsOccupied) {
   const auto m = map_world(tables_world(), kTablesRoute);
   EXPECT_GE(m.score.obstacles_occupied.fraction(), 0.95);
   EXPECT_GT(m.score.obstacles_occupied.observed, 300u);
