@@ -29,8 +29,11 @@
 //    platform edge with no ramp is a drop-off. The lower side is not marked: from below the
 //    step is an obstacle face, which the upper cells already block.
 //  * A staircase's treads lie between a drop and a rise (steps) closer together than the
-//    robot's footprint diameter (2·footprint_radius_m): untraversable, whatever the stacks say
-//    between its risers. Cliff-bounded patches too small to hold the footprint (small box tops)
+//    robot's footprint diameter (2·footprint_radius_m), the drop's top and the rise's foot
+//    within a step of each other's height (both on the tread): untraversable, whatever the
+//    stacks say between its risers. (A ramp's low side, where its drop to the floor grows from
+//    one step to two, has cells near a drop's top two rows up and near that drop's own foot on
+//    the floor: not a tread.) Cliff-bounded patches too small to hold the footprint (small box tops)
 //    are untraversable too. The landing at the top of a staircase (a drop onto a tread) is
 //    untraversable for stair_top_band_m (default 0.35 m ≥ a code-compliant run),
 //    because the world's stair footprint includes its top tread flush with the landing and
@@ -41,14 +44,22 @@
 //    of the floor and no stack can see it, and uphill by one layer's run to its top, which lies
 //    in the plateau's row (up to a layer's run of ramp, depending on where the plateau falls in
 //    its voxel row) — for slope_edge_band_m. The part of the uphill extension on the plateau
-//    beyond the top is flat ground of the same surface and gets no edges.
+//    beyond the top is flat ground of the same surface and gets no edges. The band is measured
+//    from the slope's actual side: where the outer cells of its surface are already
+//    untraversable (its side drop reads as a step, steep or stairs there), they count towards
+//    the band's width, so the band does not reach further into the ramp. A notch in the
+//    region's foot (neighbouring rows reach the floor at different places, the region continues
+//    within a few cells across it) is not a side.
 //  * Steep slopes (α ≥ θ) are untraversable, extended by one layer's run downhill and uphill
 //    (their first and last layer are invisible to stacks as well).
 //  * Obstacles: occupied voxels above the ground up to robot_height_m (table tops, overhangs,
-//    walls); a column whose observed free space ends (unknown above) within a row of the height
-//    of overhangs on both sides of it along an axis, within 0.30 m, is under the same top (a
-//    table top straddling a voxel boundary, seen from below, reads free in patches: the rays
-//    passing under it clear the voxel row its hits fall in); a column with occupied voxels and no
+//    walls); a column whose observed free space ends (unknown above) at or below the height of
+//    overhangs on both sides of it along an axis, within 0.30 m, through columns unobserved at
+//    that height too, is under the same top: it could not have seen it (a table top straddling
+//    a voxel boundary, seen from below, reads free in patches, since the rays passing under it
+//    clear the voxel row its hits fall in; a top seen from afar at a grazing angle gets a hit
+//    every few decimetres, and the columns between were observed only near the floor, by the
+//    rays to the floor under the top); a column with occupied voxels and no
 //    ground at all (a wall's face, a column) too; and "ground" more than max_ground_height_m above
 //    the floor (the top of the visible part of a wall, a shelf): the map covers one storey.
 //  * Unknown stays unknown: no ground observed and no obstacle.
