@@ -93,6 +93,9 @@ constexpr int kInf = std::numeric_limits<int>::max();
 constexpr int kOrtho = 10;  // geodesic distances in tenths of a cell (diagonal 14)
 constexpr int kDiag = 14;
 constexpr int kGroundGap = 2;  // unknown voxels allowed between a ground voxel and free space
+// ... for a voxel at the floor's height: the height of the free-space margin a steep ray to the
+// floor leaves unobserved (OctreeMapOptions::free_space_margin_m, 0.3 m).
+constexpr double kFloorGapM = 0.30;
 // Overhangs at least this many rows above the ground (0.10 m at 0.05 m) close gaps in their top
 // up to this many cells (0.30 m) from either side.
 constexpr int kOverhangMinRows = 3;
@@ -286,6 +289,31 @@ Ground analyse_columns(const VoxelColumns& cols, const TraverseOptions& o) {
       histogram[static_cast<std::size_t>(upper)] += histogram[static_cast<std::size_t>(lower)];
       histogram[static_cast<std::size_t>(lower)] = 0;
       g.base_row = upper;
+    }
+  }
+  // 2b. Floor seen steeply: the last free_space_margin (0.3 m) of a ray clears nothing, so near
+  // the camera, where the rays fall steeply onto the floor, the voxels just above a floor hit
+  // can stay unobserved for more than kGroundGap rows, and the column (an occupied voxel, no
+  // ground) would read as a wall's face. An occupied voxel at the floor's height (within a step
+  // of it) with nothing but unknown voxels up to observed free space within kFloorGapRows above
+  // it is floor.
+  {
+    const int floor_gap = static_cast<int>(std::ceil(kFloorGapM / r - 1e-6));
+    for (std::size_t i = 0; i < n; ++i) {
+      if (g.kind[i] != Kind::kUnknown) continue;
+      const std::uint8_t* c = cols.column(i);
+      for (int z = std::max(0, g.base_row - g.step_rows);
+           z <= std::min(rows - 2, g.base_row + g.step_rows); ++z) {
+        if (c[z] != voxel::kOccupied) continue;
+        int a = z + 1;
+        while (a < rows && a <= z + 1 + floor_gap && c[a] == voxel::kUnknown) ++a;
+        if (a < rows && a <= z + 1 + floor_gap && c[a] == voxel::kFree) {
+          g.row[i] = std::max(z, g.base_row);
+          g.kind[i] = Kind::kGround;
+          ++histogram[static_cast<std::size_t>(g.row[i])];
+          break;
+        }
+      }
     }
   }
   // The highest ground surface that is more than a few stray columns.
@@ -1003,9 +1031,9 @@ struct Classifier {
         // extension, one that is not ground of the same surface: a side, not the plateau); for
         // the downhill extension, with no cell of the region a few cells further out that way (a
         // notch in the region's foot, where the extensions of neighbouring rows reach the floor
-        // at different places, is not a side). The band is measured from the slope's actual side: cells
-        // outside it that are already untraversable (its side reads as a step, steep or stairs
-        // there) count towards the band's width.
+        // at different places, is not a side). The band is measured from the slope's actual side:
+        // cells outside it that are already untraversable (its side reads as a step, steep or
+        // stairs there) count towards the band's width.
         const int units = static_cast<int>(std::lround(o.slope_edge_band_m / r * kOrtho));
         if (units <= 0) continue;
         const int band_cells = (units + kOrtho - 1) / kOrtho;

@@ -33,8 +33,8 @@
 //    within a step of each other's height (both on the tread): untraversable, whatever the
 //    stacks say between its risers. (A ramp's low side, where its drop to the floor grows from
 //    one step to two, has cells near a drop's top two rows up and near that drop's own foot on
-//    the floor: not a tread.) Cliff-bounded patches too small to hold the footprint (small box tops)
-//    are untraversable too. The landing at the top of a staircase (a drop onto a tread) is
+//    the floor: not a tread.) Cliff-bounded patches too small to hold the footprint (small box
+//    tops) are untraversable too. The landing at the top of a staircase (a drop onto a tread) is
 //    untraversable for stair_top_band_m (default 0.35 m ≥ a code-compliant run),
 //    because the world's stair footprint includes its top tread flush with the landing and
 //    falling down a staircase is what this map exists to prevent.
@@ -62,7 +62,10 @@
 //    rays to the floor under the top); a column with occupied voxels and no
 //    ground at all (a wall's face, a column) too; and "ground" more than max_ground_height_m above
 //    the floor (the top of the visible part of a wall, a shelf): the map covers one storey.
-//  * Unknown stays unknown: no ground observed and no obstacle.
+//  * Unknown stays unknown: no ground observed and no obstacle. A floor voxel (within a step of
+//    the floor's height) with only unknown voxels up to observed free space within 0.30 m above
+//    it is floor, not a wall's face: near the camera the rays fall steeply onto the floor and
+//    their last free_space_margin (0.3 m) clears nothing just above it.
 //  * A horizontal surface on a voxel boundary splits between two rows. The floor's two rows are
 //    one floor when the smaller holds >= 5 % of the larger's columns and most of its cells
 //    touch it (interleaved; a ramp's first row is a strip that touches it only along an edge),
