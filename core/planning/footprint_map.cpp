@@ -1,6 +1,7 @@
 #include "core/planning/footprint_map.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -137,6 +138,9 @@ MapStatus FootprintMap::set_map(const maps::OccupancyGrid& grid, const maps::Dis
     }
   }
   find_narrow_cells();
+  // Process-wide, so a new map in a FootprintMap at a recycled address never matches an old one.
+  static std::atomic<std::uint64_t> next_revision{1};
+  revision_ = next_revision.fetch_add(1, std::memory_order_relaxed);
   set_overlay({});
   return MapStatus::kOk;
 }

@@ -99,6 +99,14 @@ class FootprintMap {
   [[nodiscard]] bool cell_free(int cx, int cy) const noexcept {
     return contains(cx, cy) && blocked_[index(cx, cy)] == 0;
   }
+  /// Whether the footprint centred anywhere in cell (cx, cy) is free on the static map (the
+  /// overlay left out). Real-time safe.
+  [[nodiscard]] bool static_cell_free(int cx, int cy) const noexcept {
+    return contains(cx, cy) && static_blocked_[index(cx, cy)] == 0;
+  }
+  /// Changes (to a value no other map had) every time set_map() builds a static map, never
+  /// with the overlay: what was derived from the static map stays valid while it is unchanged.
+  [[nodiscard]] std::uint64_t revision() const noexcept { return revision_; }
   /// Whether the footprint centred at `g` is free. Real-time safe.
   [[nodiscard]] bool point_free(const GridPoint& g) const noexcept {
     return cell_free(static_cast<int>(std::floor(g.u)), static_cast<int>(std::floor(g.v)));
@@ -166,6 +174,7 @@ class FootprintMap {
   std::vector<std::int32_t> comp_cells_;
   std::vector<std::int32_t> narrow_cells_;  // static map
   std::int32_t component_count_ = 0;
+  std::uint64_t revision_ = 0;
 };
 
 }  // namespace incline::core::planning

@@ -66,7 +66,8 @@ const char* to_string(PlanStatus s) noexcept {
 GlobalPlanner::GlobalPlanner(const PlannerOptions& options, const maps::GridGeometry& geometry)
     : options_(options),
       geometry_(geometry),
-      smoother_(options.smoothing, 2 * std::max(1, options.max_nodes_per_tree) + 2) {
+      smoother_(options.smoothing, 2 * std::max(1, options.max_nodes_per_tree) + 2),
+      bound_(options.length_bound, geometry) {
   const double res = geometry.resolution_m > 0.0 ? geometry.resolution_m : 1.0;
   step_cells_ = std::max(1e-3, options.step_m / res);
   backoff_cells_ = std::max(0.0, options.obstacle_backoff_m / res);
@@ -451,16 +452,28 @@ PlanStatus GlobalPlanner::solve(const FootprintMap& map, const core::Point2D& st
     if (status != PlanStatus::kOk) return status;
     best = smooth_candidate();
     keep_candidate();
-    // Anytime: more searches, sampling only where a shorter path could pass (the ellipse with
-    // foci start and goal and the best length as major axis), each kept when it smooths
-    // shorter. Stops at the termination condition or when the best is within 0.1 % of the
-    // straight line.
+    // Refinement: more searches, sampling only where a shorter path could pass (the ellipse
+    // with foci start and goal and the best length as major axis), each kept when it smooths
+    // shorter. Runs only while the best may be more than refine_target_ratio times the optimum
+    // (against the lower bound), until the rounds or the termination condition run out.
     const double straight = distance(s, g);
+    const double ratio = options_.refine_target_ratio;
+    const bool bounded = bound_.matches(map);
+    double lower = bounded ? bound_.lower_bound(s, g) : straight;
+    if (bounded && ratio > 0.0 && options_.refine_rounds > 0 && best > ratio * lower) {
+      // The landmarks cannot vouch for this path: search for a tighter bound, only as far as
+      // needed to vouch for it (bounded), before paying for refinement searches.
+      lower = bound_.tighten(s, g, best / ratio);
+      stats_.bound_expansions = bound_.expansions();
+    }
+    stats_.lower_bound_m = lower * geometry_.resolution_m;
+    const double target =
+        ratio > 0.0 ? std::max(1.001 * straight, ratio * lower) : 1.001 * straight;
     const std::int64_t first_iterations = stats_.iterations;
     std::int64_t total_iterations = first_iterations;
     for (int round = 1; round <= options_.refine_rounds; ++round) {
       PlanStatus why = PlanStatus::kTimeout;
-      if (best <= 1.001 * straight || out_of_budget(termination, 0, why)) break;
+      if (best <= target || out_of_budget(termination, 0, why)) break;
       reset_trees(s, g);
       rng_.reseed(seed + std::uint64_t{0x9E3779B97F4A7C15} * static_cast<std::uint64_t>(round));
       informed_cells_ =

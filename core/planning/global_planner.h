@@ -27,10 +27,15 @@
 // in joining (candidates within σ). RRT-Connect extends one tree by σ towards x_rand and then
 // greedily steps the other tree towards the new node.
 //
-// Anytime (refine_rounds > 0): after the first path, more searches from fresh seeds that
-// sample only the informed ellipse of the best length so far, keeping the shortest smoothed
-// path, until the rounds or the termination condition run out. It fixes the first path's
-// worst detours (the side of an obstacle no smoothing can change) at a few times the time.
+// Refinement (refine_rounds > 0, by default 3): after the first path, more searches from
+// fresh seeds that sample only the informed ellipse of the best length so far, keeping the
+// shortest smoothed path — but only while that path may be more than refine_target_ratio
+// times the optimum, judged against a lower bound on the optimal length (length_bound.h:
+// landmark distances computed once per static map by prepare(), or the straight line when
+// prepare() was not called). It undoes the first path's worst detours (the wrong side of an
+// obstacle, which no smoothing can change) and costs nothing on the queries whose first path
+// is provably close to the optimum. When refinement stops on the bound, the path is within
+// refine_target_ratio of the optimal length.
 //
 // Queries are answered like OMPL's solve(termination): a status with distinct failures. Start
 // and goal are validated first; two valid points in different free components (labelled once
@@ -48,6 +53,7 @@
 
 #include "core/common/pose2d.h"
 #include "core/planning/footprint_map.h"
+#include "core/planning/length_bound.h"
 #include "core/planning/nearest_index.h"
 #include "core/planning/path_smoother.h"
 #include "core/planning/random.h"
@@ -106,10 +112,16 @@ struct PlannerOptions {
   /// node in the door, from which the next room is in view. Maps without such cells (the
   /// café at the robot's footprint) sample as before.
   double narrow_sample_fraction = 0.5;
-  /// Anytime refinement: after the first path, up to this many more searches (within the
+  /// Refinement: after the first path, up to this many more searches (within the
   /// termination condition), sampling only the ellipse where a shorter path could pass; the
   /// shortest smoothed path is kept. 0: the first path (the paper's planner).
-  int refine_rounds = 0;
+  int refine_rounds = 3;
+  /// Refinement runs only while the best path is longer than this times the lower bound on
+  /// the optimal length (LengthBound; the straight line without prepare()): a path within it
+  /// is within it of the optimum. 0: every round runs (no test).
+  double refine_target_ratio = 1.10;
+  /// The landmark table prepare() builds (0 landmarks: no table, the straight-line bound).
+  LengthBoundOptions length_bound{};
   /// Refinement samples inside the ellipse whose major axis is this times the best smoothed
   /// length (raw RRT paths are longer than their smoothing, so 1.0 is too tight); 0: anywhere.
   double refine_ellipse_slack = 1.2;
@@ -140,6 +152,8 @@ struct PlanStats {
   std::int64_t iterations_first = 0;  ///< of the first search (before any refinement)
   int refine_rounds = 0;              ///< refinement searches run
   int refine_improvements = 0;        ///< ... that shortened the path
+  double lower_bound_m = 0.0;         ///< the lower bound on the optimal length refinement used
+  int bound_expansions = 0;           ///< cells LengthBound::tighten() expanded for it
   std::int64_t samples = 0;
   std::int64_t extensions = 0;          ///< extension attempts (samples, connect steps)
   std::int64_t extensions_blocked = 0;  ///< dropped: blocked before min_extension from x_near
@@ -164,6 +178,14 @@ class GlobalPlanner {
  public:
   /// Sizes every buffer for maps of `geometry`. Not real-time safe (allocates).
   GlobalPlanner(const PlannerOptions& options, const maps::GridGeometry& geometry);
+
+  /// Builds the lower bound on path lengths (LengthBound) for `map`'s static map, which
+  /// refinement tests paths against; call it after each FootprintMap::set_map (overlays do not
+  /// invalidate it). Without it, or after the static map changed, solve() falls back to the
+  /// straight-line bound (more refinement, the same guarantees). Does not allocate; not
+  /// real-time safe (tens of ms on a 50 000-cell map: docs/benchmarks.md). Returns false when
+  /// the map is not built or has another geometry.
+  bool prepare(const FootprintMap& map) noexcept { return bound_.build(map); }
 
   /// Plans from `start` to `goal` (world frame, metres) on `map`, drawing samples from `seed`.
   /// Real-time safe (no allocation); bounded by `termination`.
@@ -235,6 +257,7 @@ class GlobalPlanner {
   Tree trees_[2];
   Random rng_;
   PathSmoother smoother_;
+  LengthBound bound_;
   std::vector<GridPoint> raw_grid_;
   std::vector<GridPoint> path_grid_;
   std::vector<GridPoint> cand_raw_;

@@ -157,14 +157,17 @@ struct Run {
   double blocked = 0.0;  // extensions dropped: blocked right at x_near
   double raw_m = 0.0;
   double smooth_m = 0.0;
-  double ratio = 0.0;     // smoothed / Theta*
-  double ratio_a8 = 0.0;  // smoothed / A*-8
+  double ratio = 0.0;        // smoothed / Theta*
+  double ratio_a8 = 0.0;     // smoothed / A*-8
+  bool refined = false;      // at least one refinement round ran
+  double bound_ratio = 0.0;  // the planner's lower bound / Theta* (0 for a direct path)
 };
 
 struct Row {
   std::string map;
   std::string planner;
   std::vector<Run> runs;
+  double prepare_cpu_ms = 0.0;  // GlobalPlanner::prepare (the length bound), once per map
 };
 
 // Fixed-point with `digits` decimals, "n/a" for NaN.
@@ -225,6 +228,20 @@ void print_row(const Row& r) {
       fmt(3, quantile(ratio, 0.9)).c_str(), fmt(3, quantile(ratio, 1.0)).c_str(),
       fmt(3, quantile(ratio8, 0.5)).c_str(), ok_cpu50, static_cast<int>(n));
   std::fflush(stdout);
+  // Refinement: how many runs it touched, and how tight the lower bound was (bound / Theta*
+  // must stay at or below 1 up to the grid's stretch; 1 is exact).
+  int refined = 0;
+  std::vector<double> bound;
+  for (const auto& x : r.runs) {
+    refined += x.refined ? 1 : 0;
+    if (x.ok && x.reference && x.bound_ratio > 0.0) bound.push_back(x.bound_ratio);
+  }
+  std::fprintf(stderr,
+               "  %s: prepare %.2f ms CPU; refined %d/%d runs; lower bound / Theta* min %s, "
+               "median %s, max %s\n",
+               r.planner.c_str(), r.prepare_cpu_ms, refined, static_cast<int>(n),
+               fmt(3, quantile(bound, 0.0)).c_str(), fmt(3, quantile(bound, 0.5)).c_str(),
+               fmt(3, quantile(bound, 1.0)).c_str());
 }
 
 // ---- our planners
@@ -236,6 +253,12 @@ Row run_ours(const BenchMap& m, const std::string& label, const PlannerOptions& 
   GlobalPlanner planner(options, m.grid.geometry());
   const Termination term{1'000'000'000,
                          std::chrono::microseconds(static_cast<long>(budget_ms * 1000)), nullptr};
+  {
+    // Once per map, as the robot does after each new static map (not part of the query times).
+    const double c0 = thread_cpu_ms();
+    if (!planner.prepare(*m.map)) std::fprintf(stderr, "  %s: prepare() failed\n", label.c_str());
+    row.prepare_cpu_ms = thread_cpu_ms() - c0;
+  }
   // Warm-up (page in the buffers), not counted.
   (void)planner.solve(*m.map, m.queries[0].start, m.queries[0].goal, 999, term);
   for (std::size_t qi = 0; qi < m.queries.size(); ++qi) {
@@ -260,11 +283,20 @@ Row run_ours(const BenchMap& m, const std::string& label, const PlannerOptions& 
       r.raw_m = st.raw_length_m;
       r.smooth_m = st.smoothed_length_m;
       r.reference = m.theta_m[qi] > 0.0;
+      r.refined = st.refine_rounds > 0;
       if (r.reference) {
+        r.bound_ratio = st.lower_bound_m / m.theta_m[qi];
         r.ratio = st.smoothed_length_m / m.theta_m[qi];
         r.ratio_a8 = st.smoothed_length_m / m.astar_m[qi];
       }
       row.runs.push_back(r);
+      if (std::getenv("PLANNING_BENCH_QUERIES") != nullptr) {  // per-run diagnosis
+        std::fprintf(stderr,
+                     "  q%zu s%d: bound/theta %.3f smoothed/theta %.3f rounds %d cpu %.3f bound "
+                     "expansions %d\n",
+                     qi, seed, r.bound_ratio, r.ratio, st.refine_rounds, r.cpu_ms,
+                     st.bound_expansions);
+      }
     }
   }
   return row;
@@ -445,6 +477,7 @@ void fig7(const BenchMap& m, int runs, double budget_ms) {
     o.kind = c.kind;
     o.step_m = std::max(1, c.step_cells) * res;
     o.join_candidates = c.join;
+    o.refine_rounds = 0;  // the search alone, as in the paper's figure
     const Row row = run_ours(m, to_string(c.kind), o, runs, budget_ms);
     std::vector<double> it;
     std::vector<double> ms;
@@ -642,6 +675,8 @@ int main(int argc, char** argv) {
   double budget_ms = 50.0;
   bool quick = false;
   bool want_variants = false;
+  bool vss_only = false;
+  double refine_target = PlannerOptions{}.refine_target_ratio;
   bool want_replanning = false;
   std::string only;
   std::vector<BenchMap> maps_in;
@@ -678,12 +713,17 @@ int main(int argc, char** argv) {
       want_replanning = true;
     } else if (a == "--variants") {
       want_variants = true;
+    } else if (a == "--vss-only") {
+      vss_only = true;
+    } else if (a == "--refine-target") {
+      refine_target = std::atof(need("--refine-target").c_str());
     } else if (a == "--only") {
       only = need("--only");
     } else {
       std::fprintf(stderr,
                    "usage: planning_bench [--map MAP.yaml [--radius M]]... [--runs N] "
-                   "[--budget-ms MS] [--quick] [--only SUBSTRING] [--variants] [--replanning]\n");
+                   "[--budget-ms MS] [--quick] [--only SUBSTRING] [--variants] [--replanning] "
+                   "[--vss-only] [--refine-target RATIO]\n");
       return 2;
     }
   }
@@ -754,19 +794,27 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "== %s (%zu queries)\n", m.name.c_str(), m.queries.size());
     if (m.queries.empty()) continue;
     const double res = m.grid.resolution();
-    print_row(
-        run_ours(m, "vss-rrt", PlannerOptions{.kind = PlannerKind::kVssRrt}, runs, budget_ms));
     {
-      PlannerOptions refine;
-      refine.refine_rounds = 3;
-      print_row(run_ours(m, "vss-rrt + 3 refine rounds", refine, runs, budget_ms));
+      PlannerOptions defaults;
+      defaults.refine_target_ratio = refine_target;
+      print_row(run_ours(m, "vss-rrt", defaults, runs, budget_ms));
+      PlannerOptions first;  // the planner before bound-tested refinement: the first path only
+      first.refine_rounds = 0;
+      print_row(run_ours(m, "vss-rrt, first path only", first, runs, budget_ms));
+      PlannerOptions always;  // 3 rounds whatever the bound says (the old opt-in --refine 3)
+      always.refine_target_ratio = 0.0;
+      print_row(run_ours(m, "vss-rrt + 3 rounds, untested", always, runs, budget_ms));
     }
-    print_row(run_ours(m, "rrt (40 cells)",
-                       PlannerOptions{.kind = PlannerKind::kRrt, .step_m = 40 * res}, runs,
-                       budget_ms));
-    print_row(run_ours(m, "rrt-connect (40 cells)",
-                       PlannerOptions{.kind = PlannerKind::kRrtConnect, .step_m = 40 * res}, runs,
-                       budget_ms));
+    if (vss_only) continue;
+    // The baselines as in the paper: their first path, smoothed.
+    print_row(
+        run_ours(m, "rrt (40 cells)",
+                 PlannerOptions{.kind = PlannerKind::kRrt, .step_m = 40 * res, .refine_rounds = 0},
+                 runs, budget_ms));
+    print_row(run_ours(
+        m, "rrt-connect (40 cells)",
+        PlannerOptions{.kind = PlannerKind::kRrtConnect, .step_m = 40 * res, .refine_rounds = 0},
+        runs, budget_ms));
 #ifdef INCLINE_HAVE_OMPL
     print_row(run_ompl(m, false, runs, budget_ms));
     print_row(run_ompl(m, true, runs, budget_ms));

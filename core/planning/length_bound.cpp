@@ -1,0 +1,378 @@
+#include "core/planning/length_bound.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace incline::core::planning {
+namespace {
+
+constexpr float kInf = std::numeric_limits<float>::infinity();
+// dist_ holds this for a landmark that does not reach a cell (another component): finite, so
+// that two unreached cells differ by exactly 0 and the heuristic's loop needs no tests.
+constexpr float kUnreached = 1e30f;
+constexpr float kReachedBelow = 1e29f;
+
+// The 16 moves: (dx, dy), and the cells (relative) the segment between the two centres
+// crosses besides its ends. A diagonal needs both side cells (as the supercover walk does at a
+// corner); a knight move (2, 1) crosses (1, 0) and (1, 1).
+struct Move {
+  int dx, dy;
+  int n;  // side cells
+  int sx[2], sy[2];
+  float cost;
+};
+
+constexpr float kSqrt2 = 1.41421356f;
+constexpr float kSqrt5 = 2.23606798f;
+
+constexpr Move kMoves[16] = {
+    {1, 0, 0, {0, 0}, {0, 0}, 1.0f},      {-1, 0, 0, {0, 0}, {0, 0}, 1.0f},
+    {0, 1, 0, {0, 0}, {0, 0}, 1.0f},      {0, -1, 0, {0, 0}, {0, 0}, 1.0f},
+    {1, 1, 2, {1, 0}, {0, 1}, kSqrt2},    {1, -1, 2, {1, 0}, {0, -1}, kSqrt2},
+    {-1, 1, 2, {-1, 0}, {0, 1}, kSqrt2},  {-1, -1, 2, {-1, 0}, {0, -1}, kSqrt2},
+    {2, 1, 2, {1, 1}, {0, 1}, kSqrt5},    {2, -1, 2, {1, 1}, {0, -1}, kSqrt5},
+    {-2, 1, 2, {-1, -1}, {0, 1}, kSqrt5}, {-2, -1, 2, {-1, -1}, {0, -1}, kSqrt5},
+    {1, 2, 2, {0, 1}, {1, 1}, kSqrt5},    {-1, 2, 2, {0, -1}, {1, 1}, kSqrt5},
+    {1, -2, 2, {0, 1}, {-1, -1}, kSqrt5}, {-1, -2, 2, {0, -1}, {-1, -1}, kSqrt5},
+};
+
+double centre_offset(const GridPoint& p) noexcept {
+  const double du = p.u - (std::floor(p.u) + 0.5);
+  const double dv = p.v - (std::floor(p.v) + 0.5);
+  return std::sqrt(du * du + dv * dv);
+}
+
+}  // namespace
+
+LengthBound::LengthBound(const LengthBoundOptions& options, const maps::GridGeometry& geometry)
+    : options_(options), geometry_(geometry) {
+  options_.landmarks = std::clamp(options_.landmarks, 0, kMaxLandmarks);
+  const std::size_t cells = geometry.size();
+  dist_.assign(cells * static_cast<std::size_t>(options_.landmarks), kUnreached);
+  landmark_cells_.assign(static_cast<std::size_t>(options_.landmarks), -1);
+  nearest_.assign(cells, kInf);
+  row_.assign(cells, kInf);
+  label_.assign(cells, 0);
+  label_size_.assign(cells + 1, 0);
+  heap_.assign(cells, 0);
+  heap_pos_.assign(cells, -1);
+  free_.assign(cells, 0);
+  g_.assign(cells, kInf);
+  f_.assign(cells, kInf);
+  stamp_.assign(cells, 0);
+  moves_.assign(cells, 0);
+}
+
+void LengthBound::heap_push(std::int32_t cell, const float* row) noexcept {
+  auto i = heap_pos_[static_cast<std::size_t>(cell)];
+  if (i < 0) {
+    i = heap_size_++;
+    heap_[static_cast<std::size_t>(i)] = cell;
+  }
+  while (i > 0) {  // sift up
+    const int parent = (i - 1) / 2;
+    const std::int32_t pc = heap_[static_cast<std::size_t>(parent)];
+    if (!(row[cell] < row[pc])) break;
+    heap_[static_cast<std::size_t>(i)] = pc;
+    heap_pos_[static_cast<std::size_t>(pc)] = i;
+    i = parent;
+  }
+  heap_[static_cast<std::size_t>(i)] = cell;
+  heap_pos_[static_cast<std::size_t>(cell)] = i;
+}
+
+std::int32_t LengthBound::heap_pop(const float* row) noexcept {
+  const std::int32_t top = heap_[0];
+  heap_pos_[static_cast<std::size_t>(top)] = -1;
+  --heap_size_;
+  if (heap_size_ == 0) return top;
+  const std::int32_t last = heap_[static_cast<std::size_t>(heap_size_)];
+  int i = 0;
+  while (true) {  // sift down
+    const int l = 2 * i + 1;
+    if (l >= heap_size_) break;
+    int c = l;
+    if (l + 1 < heap_size_ &&
+        row[heap_[static_cast<std::size_t>(l + 1)]] < row[heap_[static_cast<std::size_t>(l)]]) {
+      c = l + 1;
+    }
+    const std::int32_t cc = heap_[static_cast<std::size_t>(c)];
+    if (!(row[cc] < row[last])) break;
+    heap_[static_cast<std::size_t>(i)] = cc;
+    heap_pos_[static_cast<std::size_t>(cc)] = i;
+    i = c;
+  }
+  heap_[static_cast<std::size_t>(i)] = last;
+  heap_pos_[static_cast<std::size_t>(last)] = i;
+  return top;
+}
+
+void LengthBound::dijkstra(std::int32_t source, float* row) noexcept {
+  const int w = geometry_.width;
+  std::fill(row, row + geometry_.size(), kInf);
+  heap_size_ = 0;
+  row[source] = 0.0f;
+  heap_push(source, row);
+  while (heap_size_ > 0) {
+    const std::int32_t c = heap_pop(row);
+    const int cx = c % w;
+    const int cy = c / w;
+    const float dc = row[c];
+    const unsigned mask = moves_[static_cast<std::size_t>(c)];
+    for (int i = 0; i < 16; ++i) {
+      if ((mask & (1u << i)) == 0) continue;
+      const Move& m = kMoves[i];
+      const int nx = cx + m.dx;
+      const int ny = cy + m.dy;
+      const std::int32_t ni = ny * w + nx;
+      const float nd = dc + m.cost;
+      if (nd < row[ni]) {
+        row[ni] = nd;
+        heap_push(ni, row);
+      }
+    }
+  }
+}
+
+bool LengthBound::build(const FootprintMap& map) noexcept {
+  built_revision_ = 0;
+  landmark_count_ = 0;
+  if (!map.ready() || !(map.geometry() == geometry_) || options_.landmarks == 0) return false;
+  const int w = geometry_.width;
+  const auto cells = static_cast<std::int32_t>(geometry_.size());
+  for (std::int32_t c = 0; c < cells; ++c) {
+    free_[static_cast<std::size_t>(c)] = map.static_cell_free(c % w, c / w) ? 1 : 0;
+  }
+  // Which of the 16 moves each free cell allows, tabulated once for every search.
+  for (std::int32_t c = 0; c < cells; ++c) {
+    std::uint16_t mask = 0;
+    const int cx = c % w;
+    const int cy = c / w;
+    if (free_[static_cast<std::size_t>(c)] != 0) {
+      for (int i = 0; i < 16; ++i) {
+        const Move& m = kMoves[i];
+        bool ok = free_cell(cx + m.dx, cy + m.dy);
+        for (int k = 0; k < m.n && ok; ++k) ok = free_cell(cx + m.sx[k], cy + m.sy[k]);
+        if (ok) mask = static_cast<std::uint16_t>(mask | (1u << i));
+      }
+    }
+    moves_[static_cast<std::size_t>(c)] = mask;
+  }
+
+  // Static components (4-connected, as segments move), to give each sizeable one landmarks.
+  std::fill(label_.begin(), label_.end(), 0);
+  std::int32_t labels = 0;
+  std::int32_t free_cells = 0;
+  for (std::int32_t c0 = 0; c0 < cells; ++c0) {
+    if (label_[static_cast<std::size_t>(c0)] != 0 || free_[static_cast<std::size_t>(c0)] == 0) {
+      continue;
+    }
+    ++labels;
+    std::int32_t size = 0;
+    int head = 0;
+    int tail = 0;
+    heap_[static_cast<std::size_t>(tail++)] = c0;  // the heap's storage serves as the queue
+    label_[static_cast<std::size_t>(c0)] = labels;
+    while (head < tail) {
+      const std::int32_t c = heap_[static_cast<std::size_t>(head++)];
+      ++size;
+      const int cx = c % w;
+      const int cy = c / w;
+      static constexpr int kDx[4] = {1, -1, 0, 0};
+      static constexpr int kDy[4] = {0, 0, 1, -1};
+      for (int k = 0; k < 4; ++k) {
+        const int nx = cx + kDx[k];
+        const int ny = cy + kDy[k];
+        if (!free_cell(nx, ny)) continue;
+        const std::int32_t ni = ny * w + nx;
+        if (label_[static_cast<std::size_t>(ni)] != 0) continue;
+        label_[static_cast<std::size_t>(ni)] = labels;
+        heap_[static_cast<std::size_t>(tail++)] = ni;
+      }
+    }
+    label_size_[static_cast<std::size_t>(labels)] = size;
+    free_cells += size;
+  }
+  if (free_cells == 0) return false;
+  const double min_size = options_.min_component_share * static_cast<double>(free_cells);
+
+  // Farthest-point landmarks: each next one is the cell farthest from all chosen so far; a
+  // sizeable component no landmark reaches yet comes first (largest first). The first one is
+  // the cell farthest from the largest component's first cell.
+  std::fill(nearest_.begin(), nearest_.end(), kInf);
+  const auto pick = [&]() -> std::int32_t {
+    std::int32_t best = -1;
+    double best_score = -1.0;
+    for (std::int32_t c = 0; c < cells; ++c) {
+      const std::int32_t l = label_[static_cast<std::size_t>(c)];
+      if (l == 0) continue;
+      const double size = label_size_[static_cast<std::size_t>(l)];
+      const float d = nearest_[static_cast<std::size_t>(c)];
+      double score = 0.0;
+      if (std::isinf(d)) {
+        if (size < min_size) continue;
+        score = 1e12 + size;  // above any distance (cells), larger components first
+      } else {
+        score = d;
+      }
+      if (score > best_score) {
+        best_score = score;
+        best = c;
+      }
+    }
+    return best_score > 0.0 ? best : -1;
+  };
+  float* row0 = row_.data();
+  {
+    const std::int32_t seed = pick();  // the largest component's first cell
+    if (seed < 0) return false;
+    dijkstra(seed, row0);
+    std::int32_t far = seed;
+    for (std::int32_t c = 0; c < cells; ++c) {
+      if (std::isfinite(row0[c]) && row0[c] > row0[far]) far = c;
+    }
+    landmark_cells_[0] = far;
+  }
+  for (int k = 0; k < options_.landmarks; ++k) {
+    if (k > 0) {
+      const std::int32_t c = pick();
+      if (c < 0) break;
+      landmark_cells_[static_cast<std::size_t>(k)] = c;
+    }
+    float* row = row_.data();
+    dijkstra(landmark_cells_[static_cast<std::size_t>(k)], row);
+    const auto kk = static_cast<std::size_t>(options_.landmarks);
+    for (std::int32_t c = 0; c < cells; ++c) {
+      const auto cu = static_cast<std::size_t>(c);
+      nearest_[cu] = std::min(nearest_[cu], row[c]);
+      // Cell-major: a cell's K distances share a cache line.
+      dist_[cu * kk + static_cast<std::size_t>(k)] = std::isinf(row[c]) ? kUnreached : row[c];
+    }
+    landmark_count_ = k + 1;
+  }
+  built_revision_ = map.revision();
+  return landmark_count_ > 0;
+}
+
+double LengthBound::lower_bound(const GridPoint& a, const GridPoint& b) const noexcept {
+  const double straight = distance(a, b);
+  if (built_revision_ == 0) return straight;
+  const int ax = static_cast<int>(std::floor(a.u));
+  const int ay = static_cast<int>(std::floor(a.v));
+  const int bx = static_cast<int>(std::floor(b.u));
+  const int by = static_cast<int>(std::floor(b.v));
+  const int w = geometry_.width;
+  if (ax < 0 || ay < 0 || bx < 0 || by < 0 || ax >= w || bx >= w || ay >= geometry_.height ||
+      by >= geometry_.height) {
+    return straight;
+  }
+  const std::size_t ia =
+      static_cast<std::size_t>(ay) * static_cast<std::size_t>(w) + static_cast<std::size_t>(ax);
+  const std::size_t ib =
+      static_cast<std::size_t>(by) * static_cast<std::size_t>(w) + static_cast<std::size_t>(bx);
+  double grid = 0.0;
+  const auto kk = static_cast<std::size_t>(options_.landmarks);
+  for (int k = 0; k < landmark_count_; ++k) {
+    const float da = dist_[ia * kk + static_cast<std::size_t>(k)];
+    const float db = dist_[ib * kk + static_cast<std::size_t>(k)];
+    if (!(da < kReachedBelow) || !(db < kReachedBelow)) continue;
+    grid = std::max(grid, static_cast<double>(std::fabs(da - db)));
+  }
+  // From the cell centres the grid distances start at, to the points themselves.
+  const double bound = grid / kGridStretch - centre_offset(a) - centre_offset(b);
+  return std::max(straight, bound);
+}
+
+float LengthBound::heuristic(std::int32_t c, const float* to_goal) const noexcept {
+  // Over all landmarks: one that reaches neither the cell nor the goal adds |U - U| = 0.
+  float h = 0.0f;
+  const auto kk = static_cast<std::size_t>(options_.landmarks);
+  const float* dc = dist_.data() + static_cast<std::size_t>(c) * kk;
+  for (int k = 0; k < landmark_count_; ++k) h = std::max(h, std::fabs(dc[k] - to_goal[k]));
+  return h;
+}
+
+double LengthBound::tighten(const GridPoint& a, const GridPoint& b, double enough) noexcept {
+  expansions_ = 0;
+  const double base = lower_bound(a, b);
+  if (built_revision_ == 0 || base >= enough) return base;
+  const int w = geometry_.width;
+  const int ax = static_cast<int>(std::floor(a.u));
+  const int ay = static_cast<int>(std::floor(a.v));
+  const int bx = static_cast<int>(std::floor(b.u));
+  const int by = static_cast<int>(std::floor(b.v));
+  if (!free_cell(ax, ay) || !free_cell(bx, by)) return base;
+  const std::int32_t start = ay * w + ax;
+  const std::int32_t goal = by * w + bx;
+  const double offsets = centre_offset(a) + centre_offset(b);
+  const auto to_bound = [&](double grid) { return grid / kGridStretch - offsets; };
+
+  float to_goal[kMaxLandmarks];
+  const auto kk = static_cast<std::size_t>(options_.landmarks);
+  for (int k = 0; k < landmark_count_; ++k) {
+    const float dg = dist_[static_cast<std::size_t>(goal) * kk + static_cast<std::size_t>(k)];
+    const float ds = dist_[static_cast<std::size_t>(start) * kk + static_cast<std::size_t>(k)];
+    // A landmark reaching one end only: different components, no path, nothing to tighten
+    // (the planner answers those as unreachable before asking).
+    if ((dg < kReachedBelow) != (ds < kReachedBelow)) return base;
+    to_goal[k] = dg;
+  }
+  // The heuristic: the larger of the landmarks' bound and the straight line between centres
+  // (each move costs its Euclidean length), both consistent, so f never decreases along the
+  // expansion order and the f being expanded is a lower bound on the grid distance.
+  const auto h = [&](std::int32_t c) {
+    const double du = (c % w) - bx;
+    const double dv = (c / w) - by;
+    return std::max(heuristic(c, to_goal), static_cast<float>(std::sqrt(du * du + dv * dv)));
+  };
+
+  if (++search_id_ == 0) {  // wrapped: clear the stamps once
+    std::fill(stamp_.begin(), stamp_.end(), 0u);
+    search_id_ = 1;
+  }
+  const std::uint32_t id = search_id_;
+  heap_size_ = 0;
+  const auto su = static_cast<std::size_t>(start);
+  g_[su] = 0.0f;
+  f_[su] = h(start);
+  stamp_[su] = id;
+  heap_push(start, f_.data());
+  double bound = base;
+  while (heap_size_ > 0) {
+    const std::int32_t c = heap_pop(f_.data());
+    const auto cu = static_cast<std::size_t>(c);
+    bound = std::max(bound, to_bound(f_[cu]));
+    if (c == goal || bound >= enough || ++expansions_ >= options_.max_expansions) break;
+    const int cx = c % w;
+    const int cy = c / w;
+    const unsigned mask = moves_[cu];
+    for (int i = 0; i < 16; ++i) {
+      if ((mask & (1u << i)) == 0) continue;
+      const Move& m = kMoves[i];
+      const std::int32_t ni = (cy + m.dy) * w + cx + m.dx;
+      const auto nu = static_cast<std::size_t>(ni);
+      // No closed set: with a consistent heuristic an expanded cell's g is final, so the
+      // test below skips it.
+      const float ng = g_[cu] + m.cost;
+      float hn = 0.0f;
+      if (stamp_[nu] == id) {
+        if (!(ng < g_[nu])) continue;
+        hn = f_[nu] - g_[nu];  // seen before: its heuristic is already in f
+      } else {
+        hn = h(ni);
+      }
+      g_[nu] = ng;
+      f_[nu] = ng + hn;
+      stamp_[nu] = id;
+      heap_push(ni, f_.data());
+    }
+  }
+  // Leave the heap empty for the next search (heap_pos_ marks membership).
+  for (int i = 0; i < heap_size_; ++i)
+    heap_pos_[static_cast<std::size_t>(heap_[static_cast<std::size_t>(i)])] = -1;
+  heap_size_ = 0;
+  return bound;
+}
+
+}  // namespace incline::core::planning
