@@ -41,7 +41,7 @@ struct PlanArgs {
   double radius_m = 0.32;
   double time_limit_ms = 1000.0;
   std::int64_t max_iterations = 1'000'000;
-  int refine = 0;
+  int refine = pl::PlannerOptions{}.refine_rounds;
   bool json = false;
 };
 
@@ -131,6 +131,7 @@ int run_plan_command(const PlanArgs& a) {
   if (a.step_m) options.step_m = *a.step_m;
   options.refine_rounds = a.refine;
   pl::GlobalPlanner planner(options, grid->geometry());
+  (void)planner.prepare(map);  // the length bound refinement is tested against (once per map)
   const double setup_ms = ms_since(t_setup);
 
   const pl::Termination term{
@@ -257,7 +258,8 @@ Command register_plan(CLI::App& parent) {
   sub->add_option("--max-iterations", args->max_iterations, "iteration budget per run")
       ->capture_default_str();
   sub->add_option("--refine", args->refine,
-                  "anytime: up to N more searches after the first path, keeping the shortest")
+                  "up to N more searches after the first path while it may be over 1.10x the "
+                  "optimum (against a lower bound), keeping the shortest; 0: first path only")
       ->capture_default_str();
   sub->add_flag("--json", args->json, "print one JSON object on stdout");
   return {sub, [args] { return run_plan_command(*args); }};

@@ -458,9 +458,12 @@ PlanStatus GlobalPlanner::solve(const FootprintMap& map, const core::Point2D& st
     // (against the lower bound), until the rounds or the termination condition run out.
     const double straight = distance(s, g);
     const double ratio = options_.refine_target_ratio;
+    // A replan to the same goal keeps its first path: the robot is waiting for it (latency
+    // first), and the path it replaces had its refinement.
+    const int rounds = reuse >= 2 ? 0 : options_.refine_rounds;
     const bool bounded = bound_.matches(map);
     double lower = bounded ? bound_.lower_bound(s, g) : straight;
-    if (bounded && ratio > 0.0 && options_.refine_rounds > 0 && best > ratio * lower) {
+    if (bounded && ratio > 0.0 && rounds > 0 && best > ratio * lower) {
       // The landmarks cannot vouch for this path: search for a tighter bound, only as far as
       // needed to vouch for it (bounded), before paying for refinement searches.
       lower = bound_.tighten(s, g, best / ratio);
@@ -471,7 +474,7 @@ PlanStatus GlobalPlanner::solve(const FootprintMap& map, const core::Point2D& st
         ratio > 0.0 ? std::max(1.001 * straight, ratio * lower) : 1.001 * straight;
     const std::int64_t first_iterations = stats_.iterations;
     std::int64_t total_iterations = first_iterations;
-    for (int round = 1; round <= options_.refine_rounds; ++round) {
+    for (int round = 1; round <= rounds; ++round) {
       PlanStatus why = PlanStatus::kTimeout;
       if (best <= target || out_of_budget(termination, 0, why)) break;
       reset_trees(s, g);

@@ -35,7 +35,8 @@
 // prepare() was not called). It undoes the first path's worst detours (the wrong side of an
 // obstacle, which no smoothing can change) and costs nothing on the queries whose first path
 // is provably close to the optimum. When refinement stops on the bound, the path is within
-// refine_target_ratio of the optimal length.
+// refine_target_ratio of the optimal length. A replan() to the same goal does not refine
+// (latency first: the robot waits for it, and the path it replaces was refined).
 //
 // Queries are answered like OMPL's solve(termination): a status with distinct failures. Start
 // and goal are validated first; two valid points in different free components (labelled once

@@ -214,7 +214,7 @@ bool LengthBound::build(const FootprintMap& map) noexcept {
         if (size < min_size) continue;
         score = 1e12 + size;  // above any distance (cells), larger components first
       } else {
-        score = d;
+        score = static_cast<double>(d);
       }
       if (score > best_score) {
         best_score = score;
@@ -280,7 +280,7 @@ double LengthBound::lower_bound(const GridPoint& a, const GridPoint& b) const no
     grid = std::max(grid, static_cast<double>(std::fabs(da - db)));
   }
   // From the cell centres the grid distances start at, to the points themselves.
-  const double bound = grid / kGridStretch - centre_offset(a) - centre_offset(b);
+  const double bound = grid / kGridStretch - centre_offset(a) - centre_offset(b) - kSlackCells;
   return std::max(straight, bound);
 }
 
@@ -305,7 +305,7 @@ double LengthBound::tighten(const GridPoint& a, const GridPoint& b, double enoug
   if (!free_cell(ax, ay) || !free_cell(bx, by)) return base;
   const std::int32_t start = ay * w + ax;
   const std::int32_t goal = by * w + bx;
-  const double offsets = centre_offset(a) + centre_offset(b);
+  const double offsets = centre_offset(a) + centre_offset(b) + kSlackCells;
   const auto to_bound = [&](double grid) { return grid / kGridStretch - offsets; };
 
   float to_goal[kMaxLandmarks];
@@ -342,7 +342,7 @@ double LengthBound::tighten(const GridPoint& a, const GridPoint& b, double enoug
   while (heap_size_ > 0) {
     const std::int32_t c = heap_pop(f_.data());
     const auto cu = static_cast<std::size_t>(c);
-    bound = std::max(bound, to_bound(f_[cu]));
+    bound = std::max(bound, to_bound(static_cast<double>(f_[cu])));
     if (c == goal || bound >= enough || ++expansions_ >= options_.max_expansions) break;
     const int cx = c % w;
     const int cy = c / w;

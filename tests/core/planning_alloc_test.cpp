@@ -48,6 +48,9 @@ TEST(PlannerAllocations, NoneAfterWarmUp) {
     rt::AllocCounter counter;
     int ok = 0;
     counter.attach_current_thread();
+    // The length bound is rebuilt in place (sized at construction), then the queries refine
+    // against it (landmark bounds, the bounded A*, refinement rounds).
+    const bool prepared = planner.prepare(map);
     for (std::size_t i = 0; i < queries.size(); ++i) {
       const auto& q = queries[i];
       ok += planner.solve(map, q.start, q.goal, i + 1, Termination::iterations(20000)) ==
@@ -65,6 +68,7 @@ TEST(PlannerAllocations, NoneAfterWarmUp) {
         planner.solve(map, {-1.0, 0.0}, {1.0, 1.0}, 1, Termination::iterations(10));
     const auto timeout = planner.solve(map, {1.0, 1.0}, {11.5, 8.0}, 1, Termination::iterations(3));
     rt::AllocCounter::detach_current_thread();  // before any gtest macro (they allocate)
+    EXPECT_TRUE(prepared);
     EXPECT_EQ(invalid, PlanStatus::kInvalidStart);
     EXPECT_EQ(timeout, PlanStatus::kTimeout);
     const auto allocations = counter.allocations();

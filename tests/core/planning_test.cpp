@@ -17,6 +17,7 @@
 #include "core/planning/global_planner.h"
 #include "core/planning/grid_line.h"
 #include "core/planning/grid_search.h"
+#include "core/planning/length_bound.h"
 #include "core/planning/movingai_map.h"
 #include "core/planning/nearest_index.h"
 #include "core/planning/path_smoother.h"
@@ -800,9 +801,12 @@ TEST(Planner, RefinementNeverLengthensAndFixesADetour) {
   const Point2D s{0.8, 8.5};
   const Point2D g{3.0, 2.2};
   const double optimum = grid_search(map, s, g, GridSearchKind::kThetaStar).length_m;
-  GlobalPlanner first(PlannerOptions{}, grid.geometry());
+  PlannerOptions first_options;
+  first_options.refine_rounds = 0;
+  GlobalPlanner first(first_options, grid.geometry());
   PlannerOptions refine_options;
   refine_options.refine_rounds = 4;
+  refine_options.refine_target_ratio = 0.0;  // every round, whatever the bound
   GlobalPlanner refined(refine_options, grid.geometry());
   testing::PathValidator validator(grid, 0.32);
   int detours_first = 0;
@@ -820,6 +824,151 @@ TEST(Planner, RefinementNeverLengthensAndFixesADetour) {
   }
   EXPECT_GT(detours_first, 0) << "the query no longer shows the detour this test is about";
   EXPECT_LT(detours_refined, detours_first);
+}
+
+TEST(LengthBound, NeverAboveTheOptimumAndTightenedCloseToIt) {
+  // Random pairs of the café (footprint 0.32 m) and of the room and random MovingAI maps (point
+  // robot): the landmark bound and the tightened one never exceed Theta*'s length (itself at
+  // or above the optimum), and the tightened one, searched to the end, comes within the
+  // 16-move grid's stretch and the end points' offsets of it.
+  std::string err;
+  struct Case {
+    maps::OccupancyGrid grid;
+    double radius_m;
+  };
+  std::vector<Case> cases;
+  cases.push_back({testing::cafe_traversable(&err), 0.32});
+  ASSERT_GT(cases[0].grid.width(), 0) << err;
+  for (const char* name : {"room-64-64-8.map", "random-64-64-10.map"}) {
+    auto g = load_movingai_map(testing::movingai_path(name), 0.05);
+    ASSERT_TRUE(static_cast<bool>(g)) << name;
+    cases.push_back({std::move(*g), 0.0});
+  }
+  for (const auto& c : cases) {
+    const FootprintMap map = make_map(c.grid, c.radius_m);
+    LengthBound bound(LengthBoundOptions{.max_expansions = 1 << 30}, c.grid.geometry());
+    EXPECT_FALSE(bound.matches(map));
+    ASSERT_TRUE(bound.build(map));
+    EXPECT_TRUE(bound.matches(map));
+    EXPECT_EQ(bound.landmark_count(), LengthBoundOptions{}.landmarks);
+    // The largest component's cells.
+    std::int32_t best = 1;
+    for (std::int32_t l = 1; l <= map.component_count(); ++l) {
+      if (map.component_cells(l).size() > map.component_cells(best).size()) best = l;
+    }
+    const auto comp = map.component_cells(best);
+    Random rng(7);
+    const int w = c.grid.width();
+    int tight = 0;
+    for (int i = 0; i < 40; ++i) {
+      const auto ca = comp[rng.below(static_cast<std::uint32_t>(comp.size()))];
+      const auto cb = comp[rng.below(static_cast<std::uint32_t>(comp.size()))];
+      const GridPoint a{(ca % w) + rng.uniform01(), (ca / w) + rng.uniform01()};
+      const GridPoint b{(cb % w) + rng.uniform01(), (cb / w) + rng.uniform01()};
+      const auto ref =
+          grid_search(map, map.to_world(a), map.to_world(b), GridSearchKind::kThetaStar);
+      ASSERT_TRUE(ref.found);
+      const double theta = ref.length_m / map.resolution_m();
+      const double lb = bound.lower_bound(a, b);
+      EXPECT_GE(lb, distance(a, b) - 1e-9);
+      EXPECT_LE(lb, theta + 1e-6) << i << " on " << c.grid.width() << "x" << c.grid.height();
+      const double full = bound.tighten(a, b, 1e30);  // to the goal cell
+      EXPECT_GE(full, lb);
+      EXPECT_LE(full, theta + 1e-6) << i;
+      tight += full >= 0.95 * theta - 2.0;
+    }
+    EXPECT_EQ(tight, 40);
+  }
+}
+
+TEST(LengthBound, FollowsTheStaticMapNotTheOverlay) {
+  auto grid = free_grid(40, 20);
+  FootprintMap map = make_map(grid, 0.0);
+  LengthBound bound(LengthBoundOptions{}, grid.geometry());
+  ASSERT_TRUE(bound.build(map));
+  const std::uint64_t rev = map.revision();
+  // An overlay only lengthens paths: the bound stays valid and still matches.
+  const std::vector<Point2D> wall{{1.0, 0.1}, {1.0, 0.3}, {1.0, 0.5}};
+  map.set_overlay(wall);
+  EXPECT_EQ(map.revision(), rev);
+  EXPECT_TRUE(bound.matches(map));
+  // A new static map does not match any more, even in the same object.
+  for (int y = 0; y < 18; ++y) grid.set(20, y, maps::cell::kOccupied);
+  ASSERT_EQ(map.set_map(grid), MapStatus::kOk);
+  EXPECT_NE(map.revision(), rev);
+  EXPECT_FALSE(bound.matches(map));
+  // Rebuilt: the wall from y = 0 to 18 makes the way from (10, 1) to (30, 1) go round its end.
+  ASSERT_TRUE(bound.build(map));
+  const GridPoint a{10.5, 1.5};
+  const GridPoint b{30.5, 1.5};
+  EXPECT_GT(bound.lower_bound(a, b), 1.5 * distance(a, b));
+  const double theta =
+      grid_search(map, map.to_world(a), map.to_world(b), GridSearchKind::kThetaStar).length_m /
+      map.resolution_m();
+  EXPECT_LE(bound.lower_bound(a, b), theta);
+}
+
+TEST(Planner, DefaultRefinementKeepsTheCafeDetourQueryWithinTenPercent) {
+  // The query of RefinementNeverLengthensAndFixesADetour, with the defaults: the first paths
+  // that wrap table 2 are refined until the bound vouches for them, the others are not.
+  std::string err;
+  const auto grid = testing::cafe_traversable(&err);
+  ASSERT_GT(grid.width(), 0) << err;
+  FootprintMap map(FootprintMapOptions{.footprint_radius_m = 0.32});
+  ASSERT_EQ(map.set_map(grid), MapStatus::kOk);
+  const Point2D s{0.8, 8.5};
+  const Point2D g{3.0, 2.2};
+  const double optimum = grid_search(map, s, g, GridSearchKind::kThetaStar).length_m;
+  PlannerOptions first_options;
+  first_options.refine_rounds = 0;  // the planner before bound-tested refinement
+  GlobalPlanner first(first_options, grid.geometry());
+  GlobalPlanner planner(PlannerOptions{}, grid.geometry());
+  ASSERT_TRUE(planner.prepare(map));
+  testing::PathValidator validator(grid, 0.32);
+  int detours_first = 0;
+  int refined = 0;
+  const Termination term = Termination::iterations(20000);
+  for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+    ASSERT_EQ(first.solve(map, s, g, seed, term), PlanStatus::kOk);
+    ASSERT_EQ(planner.solve(map, s, g, seed, term), PlanStatus::kOk);
+    const double len = planner.stats().smoothed_length_m;
+    detours_first += first.stats().smoothed_length_m > 1.10 * optimum;
+    refined += planner.stats().refine_rounds > 0;
+    EXPECT_LE(len, 1.10 * optimum) << "seed " << seed;
+    EXPECT_LE(planner.stats().lower_bound_m, optimum + 1e-9);
+    EXPECT_EQ(validator.check(map, planner.path(), s, g), "");
+    // Refinement stopped because the bound vouches for the path, or after every round.
+    if (planner.stats().refine_rounds < PlannerOptions{}.refine_rounds) {
+      EXPECT_LE(len, PlannerOptions{}.refine_target_ratio * planner.stats().lower_bound_m + 1e-9);
+    }
+  }
+  EXPECT_GT(detours_first, 0) << "the query no longer shows the detour this test is about";
+  EXPECT_LT(refined, 20) << "the bound should vouch for the first paths that are good";
+}
+
+TEST(Planner, BoundSparesRefinementWhereTheFirstPathIsGood) {
+  // Round table 1: the first paths are within 2 % of the optimum. With the landmark bound and
+  // its bounded A*, no query refines; with only the straight line (no prepare()), every one
+  // does (the way round the table is 25 % longer than the straight line).
+  std::string err;
+  const auto grid = testing::cafe_traversable(&err);
+  ASSERT_GT(grid.width(), 0) << err;
+  FootprintMap map(FootprintMapOptions{.footprint_radius_m = 0.32});
+  ASSERT_EQ(map.set_map(grid), MapStatus::kOk);
+  const Point2D s{3.8, 3.0};
+  const Point2D g{2.2, 3.0};
+  GlobalPlanner prepared(PlannerOptions{}, grid.geometry());
+  ASSERT_TRUE(prepared.prepare(map));
+  GlobalPlanner unprepared(PlannerOptions{}, grid.geometry());
+  const Termination term = Termination::iterations(20000);
+  for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+    ASSERT_EQ(prepared.solve(map, s, g, seed, term), PlanStatus::kOk);
+    EXPECT_EQ(prepared.stats().refine_rounds, 0) << "seed " << seed;
+    EXPECT_GT(prepared.stats().bound_expansions, 0);
+    ASSERT_EQ(unprepared.solve(map, s, g, seed, term), PlanStatus::kOk);
+    EXPECT_GT(unprepared.stats().refine_rounds, 0) << "seed " << seed;
+    EXPECT_EQ(unprepared.stats().bound_expansions, 0);
+  }
 }
 
 // ---- smoother and reference searches -----------------------------------------------------------
