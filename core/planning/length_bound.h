@@ -10,7 +10,7 @@
 // |d(L, a) - d(L, b)| <= d(a, b) for every landmark L. A 16-move grid path is at most
 // kGridStretch (1/cos(13.3°) = 1.0275) longer than the straight line it follows, so dividing
 // by it turns the grid differences into bounds on the any-angle length; the end points' offsets
-// from their cell centres come off too, and a one-cell margin (kSlackCells): next to obstacles
+// from their cell centres come off too, and a half-cell margin (kSlackCells): next to obstacles
 // the grid's stretch is not a proof, so this is a bound checked against Theta* in the tests and
 // the bench rather than a theorem. The bound is the largest of these and the straight line.
 //
@@ -44,8 +44,8 @@ class LengthBound {
   static constexpr int kMaxLandmarks = 64;
   /// Taken off every bound: next to obstacles the 16-move grid cannot always follow a free
   /// straight line within kGridStretch (a 1-cell passage at an odd angle makes it step
-  /// around); measured excess on the café before this margin: 0.27 cells (tests/core).
-  static constexpr double kSlackCells = 1.0;
+  /// around); measured excess on the café without this margin: 0.27 cells (tests/core).
+  static constexpr double kSlackCells = 0.5;
 
   /// Sizes every buffer for maps of `geometry`. Not real-time safe (allocates).
   LengthBound(const LengthBoundOptions& options, const maps::GridGeometry& geometry);
