@@ -377,6 +377,143 @@ TEST(LocalPlannerControl, SlowerNearObstacles) {
   }
 }
 
+// The speed rule: clearance speed continuous in the free radius, both sides of each threshold.
+TEST(LocalPlannerSpeed, ClearanceSpeedIsContinuousBetweenItsThresholds) {
+  BandControllerOptions o;  // stop 0.05 → 0.15 m/s, slow 0.6 → 1.0 m/s
+  const BandController ctl(o);
+  EXPECT_NEAR(ctl.clearance_speed(0.6 + 1e-3), 1.0, 1e-9);
+  EXPECT_LT(ctl.clearance_speed(0.6 - 1e-3), 1.0);
+  EXPECT_GT(ctl.clearance_speed(0.6 - 1e-3), 1.0 - 0.01);  // no step at the threshold
+  EXPECT_NEAR(ctl.clearance_speed(0.05 - 1e-3), 0.15, 1e-9);
+  EXPECT_GT(ctl.clearance_speed(0.05 + 1e-3), 0.15);
+  EXPECT_LT(ctl.clearance_speed(0.05 + 1e-3), 0.15 + 0.01);
+  EXPECT_NEAR(ctl.clearance_speed(0.325), 0.575, 1e-9);
+  double prev = ctl.clearance_speed(0.0);
+  for (double r = 0.0; r < 1.0; r += 0.01) {
+    const double v = ctl.clearance_speed(r);
+    EXPECT_GE(v, prev - 1e-12) << r;
+    EXPECT_LE(v - prev, 0.85 / 0.55 * 0.01 + 1e-9) << r;  // Lipschitz: no jump anywhere
+    prev = v;
+  }
+}
+
+TEST(LocalPlannerSpeed, CurvatureSpeedFromLateralAccelerationAndTurnRate) {
+  BandControllerOptions o;  // a_lat 1.0, 0.8 · 1.0 rad/s
+  const BandController ctl(o);
+  EXPECT_EQ(ctl.curvature_speed(0.0), 1.0);
+  // a_lat binds above κ = 1 (√(1/κ) < 1), the turn rate above κ = 0.8 (0.8/κ < 1): the
+  // turn rate first.
+  EXPECT_EQ(ctl.curvature_speed(0.79), 1.0);
+  EXPECT_NEAR(ctl.curvature_speed(0.81), 0.8 / 0.81, 1e-9);
+  EXPECT_NEAR(ctl.curvature_speed(-2.0), 0.4, 1e-9);  // sign does not matter
+  o.turn_rate_fraction = 10.0;                        // lateral acceleration alone
+  const BandController lat(o);
+  EXPECT_EQ(lat.curvature_speed(0.99), 1.0);
+  EXPECT_NEAR(lat.curvature_speed(1.01), std::sqrt(1.0 / 1.01), 1e-9);
+  EXPECT_NEAR(lat.curvature_speed(4.0), 0.5, 1e-9);
+}
+
+// A straight band with a narrow stretch [x_narrow0, x_narrow1] of free radius r_narrow.
+std::vector<Bubble> band_with_narrow(double x0, double x1, double n0, double n1, double r_n) {
+  std::vector<Bubble> b;
+  for (double x = x0; x <= x1 + 1e-9; x += 0.1) {
+    b.push_back({{x, 0.0}, (x >= n0 - 1e-9 && x <= n1 + 1e-9) ? r_n : 0.68});
+  }
+  return b;
+}
+
+TEST(LocalPlannerSpeed, SlowsBeforeANarrowSpotNotInsideIt) {
+  BandControllerOptions o;
+  const BandController ctl(o);
+  const double v_n = ctl.clearance_speed(0.2);
+  const double a2 = 2.0 * o.profile_decel_mps2;
+  // Narrow 1.5 m ahead: the limit is the narrow speed plus what braking over 1.5 m gives.
+  auto sl = ctl.speed_limit(band_with_narrow(0.0, 3.0, 1.5, 2.0, 0.2), 3.0, 0.0);
+  EXPECT_NEAR(sl.clearance_mps, std::min(1.0, std::sqrt(v_n * v_n + a2 * 1.5)), 1e-6);
+  // Far enough ahead that braking covers it: full speed; nearer: limited.
+  const double s_free = (1.0 - v_n * v_n) / a2;  // distance at which it stops mattering
+  sl = ctl.speed_limit(band_with_narrow(0.0, 3.0, s_free + 0.11, 3.0, 0.2), 3.0, 0.0);
+  EXPECT_NEAR(sl.clearance_mps, 1.0, 1e-9);
+  sl = ctl.speed_limit(band_with_narrow(0.0, 3.0, s_free - 0.11, 3.0, 0.2), 3.0, 0.0);
+  EXPECT_LT(sl.clearance_mps, 1.0 - 1e-3);
+  // Inside the narrow stretch: its speed; past it (the narrow part behind): full speed.
+  sl = ctl.speed_limit(band_with_narrow(0.0, 3.0, 0.0, 0.5, 0.2), 3.0, 0.0);
+  EXPECT_NEAR(sl.clearance_mps, v_n, 1e-9);
+  sl = ctl.speed_limit(band_with_narrow(0.0, 3.0, -1.0, -0.5, 0.2), 3.0, 0.0);
+  EXPECT_NEAR(sl.clearance_mps, 1.0, 1e-9);
+}
+
+// A band along x that turns by `turn_rad` at x = x_turn, on an arc of radius `radius_m`.
+std::vector<Bubble> band_with_turn(double x_turn, double turn_rad, double radius_m) {
+  std::vector<Bubble> b;
+  for (double x = 0.0; x < x_turn; x += 0.1) b.push_back({{x, 0.0}, 0.68});
+  const int n = std::max(2, static_cast<int>(std::ceil(turn_rad * radius_m / 0.05)));
+  for (int i = 0; i <= n; ++i) {
+    const double a = turn_rad * i / n;
+    b.push_back({{x_turn + radius_m * std::sin(a), radius_m * (1.0 - std::cos(a))}, 0.68});
+  }
+  const Point2D e = b.back().center;
+  for (double s = 0.1; s < 2.0; s += 0.1) {
+    b.push_back({{e.x_m + s * std::cos(turn_rad), e.y_m + s * std::sin(turn_rad)}, 0.68});
+  }
+  return b;
+}
+
+TEST(LocalPlannerSpeed, SlowsBeforeATurnByItsCurvature) {
+  BandControllerOptions o;
+  const BandController ctl(o);
+  // A quarter turn on a 0.5 m radius (κ = 2: 0.4 m/s) right here: the first point whose
+  // curvature window (0.6 m) lies on the arc is 0.3 m ahead.
+  const double v_k = ctl.curvature_speed(2.0);
+  const double a2 = 2.0 * o.profile_decel_mps2;
+  auto sl = ctl.speed_limit(band_with_turn(0.0, pi / 2, 0.5), 5.0, 0.0);
+  EXPECT_NEAR(v_k, 0.4, 1e-9);
+  EXPECT_NEAR(sl.curvature_mps, std::sqrt(v_k * v_k + a2 * 0.3), 0.03);
+  // The same turn 0.2 m ahead: slower than the top speed; 1.2 m ahead (braking from 1 m/s to
+  // 0.4 m/s takes 0.6 m, plus the half window): the top speed.
+  sl = ctl.speed_limit(band_with_turn(0.2, pi / 2, 0.5), 5.0, 0.0);
+  EXPECT_LT(sl.curvature_mps, std::sqrt(v_k * v_k + a2 * 0.5) + 0.02);
+  EXPECT_GT(sl.curvature_mps, std::sqrt(v_k * v_k + a2 * 0.2) - 0.02);
+  sl = ctl.speed_limit(band_with_turn(1.2, pi / 2, 0.5), 5.0, 0.0);
+  EXPECT_NEAR(sl.curvature_mps, 1.0, 1e-9);
+  // A wide turn (radius 2 m, κ = 0.5 below the 0.8 threshold): no limit; a straight band: none.
+  sl = ctl.speed_limit(band_with_turn(0.0, pi / 2, 2.0), 5.0, 0.0);
+  EXPECT_NEAR(sl.curvature_mps, 1.0, 1e-9);
+  sl = ctl.speed_limit(straight_band(0.0, 3.0, 0.0), 5.0, 0.0);
+  EXPECT_NEAR(sl.curvature_mps, 1.0, 1e-9);
+  EXPECT_NEAR(sl.limit_mps, 1.0, 1e-9);
+}
+
+TEST(LocalPlannerSpeed, SlopeAndClearanceCombineByTheSmallerNotTheProduct) {
+  BandControllerOptions o;
+  const BandController ctl(o);
+  // 5° (0.75 m/s) with a free radius of 0.2 (0.15 + 0.85 · 0.15 / 0.55 ≈ 0.38 m/s).
+  const auto sl = ctl.speed_limit(straight_band(0.0, 3.0, 0.0, 0.2), 5.0, 5.0 * pi / 180.0);
+  EXPECT_NEAR(sl.slope_mps, 0.75, 1e-9);
+  EXPECT_NEAR(sl.clearance_mps, ctl.clearance_speed(0.2), 1e-9);
+  EXPECT_NEAR(sl.limit_mps, std::min(0.75, ctl.clearance_speed(0.2)), 1e-9);
+  // Stopping at the band's end: √(2 · profile_decel_mps2 · d).
+  EXPECT_NEAR(ctl.speed_limit(straight_band(0.0, 3.0, 0.0), 0.18, 0.0).limit_mps,
+              std::sqrt(2.0 * o.profile_decel_mps2 * 0.18), 1e-9);
+}
+
+TEST(LocalPlannerSpeed, TurnsWhileMovingOnTheArcToTheCarrot) {
+  // Rolling at 0.8 m/s with the carrot 0.4 rad off (below the turn-in-place threshold): the
+  // robot keeps moving and turns on the arc through the carrot, within the turn-rate limit.
+  BandController ctl;
+  const auto band = straight_band(0.0, 3.0, 0.0);
+  ctl.compute({0.0, 0.0, 0.0}, band, true, false, std::nullopt, {}, 0.0, 0.01);
+  ASSERT_EQ(ctl.state(), ControlState::kFollowing);
+  const Pose2D p{0.0, 0.0, -0.4};
+  const auto out = ctl.compute(p, band, true, false, std::nullopt, {0.8, 0.0}, 0.0, 0.01);
+  EXPECT_EQ(out.state, ControlState::kFollowing);
+  EXPECT_GT(out.cmd.linear_mps, 0.7);
+  EXPECT_GT(out.cmd.angular_radps, 0.0);
+  EXPECT_LE(out.cmd.angular_radps, 1.5 * 0.01 + 1e-9);  // turn acceleration from 0 rad/s
+  const double k_arc = 2.0 * std::sin(0.4) / 0.6;
+  EXPECT_NEAR(out.speed_limit_mps, ctl.curvature_speed(k_arc), 1e-9);
+}
+
 TEST(LocalPlannerControl, GoalToleranceAndTheFinalTurn) {
   BandControllerOptions o;
   const auto band = straight_band(0.0, 2.0, 0.0);
