@@ -169,12 +169,10 @@ local_planner:                 # Elastic Band, names as in eband_local_planner
   optimization_iterations: 3
   k_prop: 4.0
   k_damp: 3.5
-  slope_speed_mps: 0.5           # at max_climb_slope_deg; linear from max_speed_mps on the flat
-  near_obstacle_speed_mps: 0.35  # free radius 0.05 m; linear up to max_speed_mps at ...
-  near_obstacle_distance_m: 0.3  # ... this free radius (clearance less the footprint)
+  slope_speed_mps: 0.5
+  near_obstacle_speed_mps: 0.3
+  near_obstacle_distance_m: 0.5
   rotate_in_place_angle_rad: 0.6
-  max_lateral_accel_mps2: 1.0    # turns ahead: v <= sqrt(a / curvature), v <= 0.8 w_max / curvature
-  profile_decel_mps2: 0.7        # the band ahead's limits (and its end) are met at this braking
 
 planner:                       # VSS-RRT (the paper's Algorithm 1)
   algorithm: vss-rrt           # vss-rrt | rrt | rrt-connect

@@ -136,9 +136,6 @@ ControllerOptions controller_options(const service::Config& c, Mode mode) {
   ctl.min_speed_near_obstacles_mps = lp.near_obstacle_speed_mps;
   ctl.slow_clearance_m = std::max(lp.near_obstacle_distance_m, ctl.stop_clearance_m + 0.01);
   ctl.rotate_in_place_above_rad = lp.rotate_in_place_angle_rad;
-  ctl.max_lateral_accel_mps2 = lp.max_lateral_accel_mps2;
-  // The profile's deceleration stays within the base's braking limit.
-  ctl.profile_decel_mps2 = std::min(lp.profile_decel_mps2, c.limits.max_decel_mps2);
   ctl.rotate_in_place_until_rad =
       std::min(ctl.rotate_in_place_until_rad, 0.5 * lp.rotate_in_place_angle_rad);
   // The controller stops inside this; the navigator checks the goal's own tolerance.

@@ -1,24 +1,11 @@
 #pragma once
 // Differential-drive velocity control along an elastic band (as eband_local_planner's
 // trajectory controller, for a base that cannot move sideways): the robot steers for a carrot
-// point `lookahead_m` along the band (on the arc through it, pure-pursuit style, so it turns
-// while it moves), turns in place when the band leaves at a large angle (at the start of a
-// plan in particular), turns in place to the goal heading inside the goal tolerance, and
-// stops — at the emergency deceleration — when told the band is broken. Speed and
-// acceleration limits default to the Segway RMP100 (1.0 m/s, 1.0 rad/s).
-//
-// The speed limit (speed_limit()) is the smallest of
-//   - the top speed, scaled down on slopes (linear in |pitch|);
-//   - a speed profile over the band ahead: at each point the speed its clearance allows
-//     (continuous in the free radius: min_speed_near_obstacles_mps at stop_clearance_m up to
-//     the top speed at slow_clearance_m) and the speed its curvature allows (lateral
-//     acceleration and turn rate), each reachable from here at profile_decel_mps2 — so the
-//     robot slows before a narrow spot or a turn, not inside it, and speeds up as soon as it
-//     is past;
-//   - stopping at the band's end;
-//   - the arc to the carrot: its turn rate within max_turn_rate_radps, its lateral
-//     acceleration within max_lateral_accel_mps2.
-// Real-time safe.
+// point `lookahead_m` along the band, turns in place when the band leaves at a large angle (at
+// the start of a plan in particular), slows down near obstacles, on slopes and towards the end
+// of the band, turns in place to the goal heading inside the goal tolerance, and stops — at
+// the emergency deceleration — when told the band is broken. Speed and acceleration limits
+// default to the Segway RMP100 (1.0 m/s, 1.0 rad/s). Real-time safe.
 
 #include <optional>
 #include <span>
@@ -56,28 +43,6 @@ struct BandControllerOptions {
   // max_slope_rad (10°, the climbable limit).
   double max_slope_rad = 0.17453292519943295;
   double slope_speed_factor = 0.5;
-  // Turns: v ≤ √(a_lat / κ) and v ≤ turn_rate_fraction · max_turn_rate_radps / κ on the band
-  // ahead and on the arc to the carrot (the fraction leaves turn rate to correct errors).
-  double max_lateral_accel_mps2 = 1.0;
-  double turn_rate_fraction = 0.8;
-  // The band ahead is looked at every profile_step_m, up to profile_length_m, and its limits
-  // are met at this deceleration (below max_decel_mps2: a margin for the base's lag).
-  double profile_decel_mps2 = 0.7;
-  double profile_step_m = 0.1;
-  double profile_length_m = 3.0;
-  /// The band's curvature at a point is its heading change over this arc length, centred on
-  /// the point: the carrot follower smooths a corner of the band over about this length.
-  double curvature_window_m = 0.6;
-};
-
-/// The parts of one cycle's speed limit (each already the most it allows now), for tests
-/// and telemetry.
-struct SpeedLimit {
-  double limit_mps = 0.0;  ///< the smallest of the others
-  double slope_mps = 0.0;
-  double clearance_mps = 0.0;  ///< clearance ahead (the own bubble included), reachable
-  double curvature_mps = 0.0;  ///< turns of the band ahead, reachable
-  double band_end_mps = 0.0;   ///< stopping at the band's end
 };
 
 enum class ControlState {
@@ -121,23 +86,10 @@ class BandController {
   [[nodiscard]] static Point2D point_along(std::span<const Bubble> band,
                                            double distance_m) noexcept;
 
-  /// The speed limit for a robot at the band's first bubble (see the file comment):
-  /// `to_end_m` its distance to the band's end, `pitch_rad` the base pitch. The carrot arc is
-  /// not part of it (compute() applies that). Real-time safe.
-  [[nodiscard]] SpeedLimit speed_limit(std::span<const Bubble> band, double to_end_m,
-                                       double pitch_rad) const noexcept;
-  /// The speed the free radius `radius_m` allows on its own (continuous, non-decreasing).
-  /// Real-time safe.
-  [[nodiscard]] double clearance_speed(double radius_m) const noexcept;
-  /// The speed a path of curvature `curvature_1pm` (1/m) allows on its own. Real-time safe.
-  [[nodiscard]] double curvature_speed(double curvature_1pm) const noexcept;
-
  private:
   VelocityCommand limit(const VelocityCommand& want, const VelocityCommand& current, double dt_s,
                         double decel_mps2) const noexcept;
   double turn_in_place(double error_rad) const noexcept;
-
-  static constexpr int kMaxProfilePoints = 128;  ///< profile_length_m / profile_step_m + 2
 
   BandControllerOptions o_;
   ControlState state_ = ControlState::kIdle;

@@ -534,8 +534,6 @@ void read_all(Ctx& ctx, const YAML::Node& root, Config& c) {
     s.number("near_obstacle_speed_mps", e.near_obstacle_speed_mps, positive(2.0));
     s.number("near_obstacle_distance_m", e.near_obstacle_distance_m, nonneg(10.0));
     s.number("rotate_in_place_angle_rad", e.rotate_in_place_angle_rad, positive(std::numbers::pi));
-    s.number("max_lateral_accel_mps2", e.max_lateral_accel_mps2, positive(10.0));
-    s.number("profile_decel_mps2", e.profile_decel_mps2, positive(10.0));
     s.finish();
   }
   {

@@ -247,11 +247,9 @@ struct LocalPlannerConfig {
   double k_prop = 4.0;
   double k_damp = 3.5;
   double slope_speed_mps = 0.5;
-  double near_obstacle_speed_mps = 0.35;
-  double near_obstacle_distance_m = 0.3;
+  double near_obstacle_speed_mps = 0.3;
+  double near_obstacle_distance_m = 0.5;
   double rotate_in_place_angle_rad = 0.6;
-  double max_lateral_accel_mps2 = 1.0;
-  double profile_decel_mps2 = 0.7;
   friend bool operator==(const LocalPlannerConfig&, const LocalPlannerConfig&) = default;
 };
 
