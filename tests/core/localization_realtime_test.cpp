@@ -18,10 +18,14 @@ namespace {
 
 using rt::allocations_in;
 
+// A namespace-scope sink: clang at -O2 elides an allocation whose pointer never escapes
+// (allowed since C++14), and the counter would then see nothing.
+std::unique_ptr<int> g_sink;
+
 TEST(LocalizationRealTime, TheCounterSeesAllocations) {
   ASSERT_TRUE(rt::AllocCounter::hook_installed());
-  std::unique_ptr<int> p;
-  EXPECT_GE(allocations_in([&] { p = std::make_unique<int>(3); }), 1u);
+  EXPECT_GE(allocations_in([] { g_sink = std::make_unique<int>(3); }), 1u);
+  g_sink.reset();
 }
 
 TEST(LocalizationRealTime, FilterUpdatesDoNotAllocate) {

@@ -16,14 +16,19 @@
 namespace incline::core::planning {
 namespace {
 
+// A namespace-scope sink: clang at -O2 elides a new/delete pair whose pointer never escapes
+// (allowed since C++14), and the counter would then see nothing.
+std::vector<int>* g_sink = nullptr;
+
 TEST(PlannerAllocations, CounterSeesAllocations) {
   ASSERT_TRUE(rt::AllocCounter::hook_installed());
   rt::AllocCounter counter;
   {
     rt::AllocScope scope(counter);
-    auto* v = new std::vector<int>(100);
-    delete v;
+    g_sink = new std::vector<int>(100);
   }
+  delete g_sink;
+  g_sink = nullptr;
   EXPECT_GE(counter.allocations(), 2u);
 }
 
