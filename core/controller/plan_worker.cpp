@@ -124,7 +124,11 @@ void PlanWorker::answer(const PlanRequestMsg& msg) {
   if (map_.classify(goal) == planning::PointValidity::kTooClose) {
     rec.goal_snapped = snap_to_free(goal, o_.goal_snap_fraction * req.goal_tolerance_xy_m);
   }
-  planning::PlanStatus s = planner_->solve(map_, start, goal, seed, o_.termination);
+  // A replan goes through replan() (the overlay is laid already): to the same goal it may add
+  // the still-free parts of the last path to the trees (PlannerOptions::replan_reuse_path).
+  planning::PlanStatus s = req.use_local_obstacles
+                               ? planner_->replan(map_, start, goal, seed, o_.termination)
+                               : planner_->solve(map_, start, goal, seed, o_.termination);
   const auto t1 = std::chrono::steady_clock::now();
   rec.status = s;
   rec.time_ms = std::chrono::duration<double, std::milli>(t1 - t0).count();

@@ -249,6 +249,14 @@ PlanStatus GlobalPlanner::search_bidirectional(const Termination& term) noexcept
   for (std::int64_t iter = 1;; ++iter) {
     PlanStatus why = PlanStatus::kTimeout;
     if (out_of_budget(term, iter, why)) return why;
+    // replan(): the old path's chains join the trees after seed_at_ iterations from scratch.
+    if (seed_count_ >= 2 && iter == seed_at_ + 1) {
+      const int n = seed_count_;
+      seed_count_ = 0;
+      stats_.seeded_after_iterations = seed_at_;
+      if (seed_and_join(n)) return PlanStatus::kOk;
+      if (pool_full_) return PlanStatus::kNodeLimit;
+    }
     stats_.iterations = iter;
     for (int i = 0; i < 2; ++i) {
       int id = -1;
@@ -353,6 +361,25 @@ bool GlobalPlanner::seed_from_previous(int n) noexcept {
   return false;
 }
 
+bool GlobalPlanner::seed_and_join(int n) noexcept {
+  const int first0 = trees_[0].index.size();
+  const int first1 = trees_[1].index.size();
+  if (seed_from_previous(n)) return true;
+  // A chain's vertex that sees the other tree joins them (the goal's chain usually reaches
+  // back to just behind the obstacle, where the robot's tree has grown by now).
+  for (int i = 0; i < 2; ++i) {
+    const int first = i == 0 ? first0 : first1;
+    for (int id = first; id < trees_[i].index.size(); ++id) {
+      int other = -1;
+      if (try_join(trees_[1 - i], trees_[i].index.point(id), other)) {
+        build_path(i == 0 ? id : other, i == 0 ? other : id);
+        return true;
+      }
+    }
+  }
+  return false;
+}
+
 double GlobalPlanner::smooth_candidate() noexcept {
   const auto t0 = Clock::now();
   const auto raw =
@@ -396,6 +423,7 @@ PlanStatus GlobalPlanner::solve(const FootprintMap& map, const core::Point2D& st
   stats_ = PlanStats{};
   const int reuse = prev_count_;  // set by replan() for this call only
   prev_count_ = 0;
+  seed_count_ = 0;
   raw_count_ = 0;
   path_count_ = 0;
   informed_cells_ = 0.0;
@@ -430,12 +458,19 @@ PlanStatus GlobalPlanner::solve(const FootprintMap& map, const core::Point2D& st
     best = smooth_candidate();
     keep_candidate();
   } else {
-    if (reuse >= 2 && seed_from_previous(reuse)) {
-      // The old path is free again from the robot on (the obstacle left it).
-      stats_.solve_ms = ms_since(started_);
-      best = smooth_candidate();
-      keep_candidate();
-      return finish(map, start, goal, best);
+    const std::int64_t seed_after = std::max(0, options_.replan_seed_after_iterations);
+    if (reuse >= 2 && seed_after == 0) {
+      stats_.seeded_after_iterations = 0;
+      if (seed_from_previous(reuse)) {
+        // The old path is free again from the robot on (the obstacle left it).
+        stats_.solve_ms = ms_since(started_);
+        best = smooth_candidate();
+        keep_candidate();
+        return finish(map, start, goal, best);
+      }
+    } else if (reuse >= 2) {
+      seed_count_ = reuse;  // search() adds the chains after seed_after iterations
+      seed_at_ = seed_after;
     }
     sample_cells_ = map.component_cells(comp);
     // Narrow-passage samples are part of VSS-RRT; the baselines sample as in the paper.
@@ -444,6 +479,7 @@ PlanStatus GlobalPlanner::solve(const FootprintMap& map, const core::Point2D& st
     sample_component_ = comp;
     rng_.reseed(seed);
     const PlanStatus status = search(termination);
+    seed_count_ = 0;  // the refinement rounds search from scratch
     stats_.iterations_first = stats_.iterations;
     stats_.start_tree_nodes = trees_[0].index.size();
     stats_.goal_tree_nodes = trees_[1].index.size();
@@ -517,6 +553,16 @@ PlanStatus GlobalPlanner::replan(FootprintMap& map, const core::Point2D& start,
                                  std::span<const core::Point2D> obstacle_points_m,
                                  std::uint64_t seed, const Termination& termination) noexcept {
   const auto t0 = Clock::now();
+  map.set_overlay(obstacle_points_m);
+  const double overlay_ms = ms_since(t0);
+  const PlanStatus s = replan(std::as_const(map), start, goal, seed, termination);
+  stats_.overlay_ms = overlay_ms;
+  return s;
+}
+
+PlanStatus GlobalPlanner::replan(const FootprintMap& map, const core::Point2D& start,
+                                 const core::Point2D& goal, std::uint64_t seed,
+                                 const Termination& termination) noexcept {
   // The last path, kept for this call when it went to the same goal (solve() clears it).
   prev_count_ = 0;
   if (options_.replan_reuse_path && path_count_ >= 2 && map.ready() &&
@@ -525,11 +571,7 @@ PlanStatus GlobalPlanner::replan(FootprintMap& map, const core::Point2D& start,
     std::copy(path_grid_.begin(), path_grid_.begin() + path_count_, prev_path_.begin());
     prev_count_ = path_count_;
   }
-  map.set_overlay(obstacle_points_m);
-  const double overlay_ms = ms_since(t0);
-  const PlanStatus s = solve(map, start, goal, seed, termination);
-  stats_.overlay_ms = overlay_ms;
-  return s;
+  return solve(map, start, goal, seed, termination);
 }
 
 }  // namespace incline::core::planning

@@ -118,6 +118,14 @@ struct PlannerOptions {
   /// free; the goal's tree from the goal backwards the same way), so the search only has to
   /// get around the new obstacle. false: every replan searches from scratch.
   bool replan_reuse_path = true;
+  /// replan() with replan_reuse_path: the search first runs from scratch, as a first plan,
+  /// for this many iterations (the route around the new obstacle is chosen freely, as before),
+  /// and only then are the still-free chains of the last path added to the trees, which then
+  /// join at once in the common case. Bounds the slow replans: a goal behind a long narrow
+  /// passage (the café's ramp) took a search from scratch 400–1200 iterations (6 ms) to find
+  /// again (docs/benchmarks.md, issue 9). 0: the chains seed the trees before the first
+  /// iteration (every replan follows the old path wherever it is still free).
+  int replan_seed_after_iterations = 120;
   SmootherOptions smoothing{};
 };
 
@@ -151,7 +159,10 @@ struct PlanStats {
   double solve_ms = 0.0;  ///< the first search, until its raw path
   double smooth_ms = 0.0;
   double overlay_ms = 0.0;  ///< replan(): applying the obstacles and relabelling
-  int reused_nodes = 0;     ///< replan(): old path vertices the trees started with
+  int reused_nodes = 0;     ///< replan(): old path vertices added to the trees
+  /// replan(): the iteration after which the old path's chains were added (0: before the
+  /// first; -1: not added, the search joined first or there was no old path to this goal).
+  std::int64_t seeded_after_iterations = -1;
   double raw_length_m = 0.0;
   double smoothed_length_m = 0.0;
   int raw_points = 0;
@@ -178,6 +189,10 @@ class GlobalPlanner {
   PlanStatus replan(FootprintMap& map, const core::Point2D& start, const core::Point2D& goal,
                     std::span<const core::Point2D> obstacle_points_m, std::uint64_t seed,
                     const Termination& termination) noexcept;
+  /// The same on a map whose overlay the caller has laid already (the plan worker lays it
+  /// first to validate and snap the start against it). Real-time safe (no allocation).
+  PlanStatus replan(const FootprintMap& map, const core::Point2D& start, const core::Point2D& goal,
+                    std::uint64_t seed, const Termination& termination) noexcept;
 
   /// The last path found, start to goal: smoothed (or raw when smoothing is off).
   [[nodiscard]] std::span<const core::Point2D> path() const noexcept {
@@ -217,6 +232,9 @@ class GlobalPlanner {
   /// Adds the still-free chains of prev_path_ to the trees; true when they already join
   /// (the path is in cand_raw_ then).
   bool seed_from_previous(int n) noexcept;
+  /// seed_from_previous() into trees that have grown already, then the joins of the added
+  /// nodes with the other tree; true when a path is in cand_raw_.
+  bool seed_and_join(int n) noexcept;
   /// The world-frame path and its statistics from the kept result.
   PlanStatus finish(const FootprintMap& map, const core::Point2D& start, const core::Point2D& goal,
                     double best) noexcept;
@@ -258,6 +276,8 @@ class GlobalPlanner {
   bool pool_full_ = false;
   std::vector<GridPoint> prev_path_;  // replan(): the last path, grid units
   int prev_count_ = 0;                // > 0 while solve() may reuse it
+  int seed_count_ = 0;                // search(): old path vertices to add at seed_at_
+  std::int64_t seed_at_ = 0;          // search(): iteration after which they are added
 };
 
 }  // namespace incline::core::planning

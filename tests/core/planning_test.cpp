@@ -749,6 +749,7 @@ TEST_F(PlannerFixture, ReplanToTheSameGoalReusesTheFreePartsOfTheLastPath) {
   for (const bool reuse : {true, false}) {
     PlannerOptions o;
     o.replan_reuse_path = reuse;
+    o.replan_seed_after_iterations = 0;  // the chains seed the trees before the first iteration
     GlobalPlanner p(o, grid.geometry());
     ASSERT_EQ(p.solve(map, s, g, 1, term), PlanStatus::kOk);
     ASSERT_GE(p.path().size(), 3u);  // through the door
@@ -766,7 +767,9 @@ TEST_F(PlannerFixture, ReplanToTheSameGoalReusesTheFreePartsOfTheLastPath) {
   }
   // A box on the old path after the door: the search starts from the free parts of the old
   // path and the new path avoids the box.
-  GlobalPlanner p(PlannerOptions{}, grid.geometry());
+  PlannerOptions at_once;
+  at_once.replan_seed_after_iterations = 0;
+  GlobalPlanner p(at_once, grid.geometry());
   ASSERT_EQ(p.solve(map, s, g, 1, term), PlanStatus::kOk);
   const std::vector<Point2D> old(p.path().begin(), p.path().end());
   const Point2D mid{0.5 * (old[old.size() - 2].x_m + old.back().x_m),
@@ -787,6 +790,123 @@ TEST_F(PlannerFixture, ReplanToTheSameGoalReusesTheFreePartsOfTheLastPath) {
   ASSERT_EQ(p.replan(map, robot, {5.0, 3.5}, box, 4, term), PlanStatus::kOk);
   EXPECT_EQ(p.stats().reused_nodes, 0);
   map.clear_overlay();
+}
+
+TEST(Planner, CafeReplanAddsTheOldPathAfterTheScratchIterationsAndIsBounded) {
+  // issue 9: the robot on its way to the platform, the person blocking its path on the ground
+  // floor. From scratch, a replan has to find the ramp again (a long corridor, a small share
+  // of the samples) and took up to 1164 iterations (6.7 ms) in task5. With the default
+  // replan_seed_after_iterations the search runs from scratch that long (so a replan that
+  // joins by then is the same as before: same trees, same path), then the old path's free
+  // chains join the trees.
+  std::string err;
+  const auto grid = testing::cafe_traversable(&err);
+  ASSERT_GT(grid.width(), 0) << err;
+  FootprintMap map(FootprintMapOptions{.footprint_radius_m = 0.38});  // the robot's + margin
+  ASSERT_EQ(map.set_map(grid), MapStatus::kOk);
+  const Point2D s{2.5, 0.8};
+  const Point2D g{9.8, 8.6};  // task2/task5's goal on the platform
+  const auto term = Termination::iterations(1'000'000);
+  PlannerOptions scratch_o;
+  scratch_o.replan_reuse_path = false;
+  const PlannerOptions deferred_o;  // the defaults
+  const std::int64_t n = deferred_o.replan_seed_after_iterations;
+  ASSERT_GT(n, 0);
+  GlobalPlanner scratch(scratch_o, map.geometry());
+  GlobalPlanner deferred(deferred_o, map.geometry());
+  std::int64_t scratch_max = 0;
+  int below = 0;
+  int above = 0;
+  for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+    // The first path (no overlay), identical in both planners.
+    map.clear_overlay();
+    ASSERT_EQ(scratch.solve(map, s, g, 100 + seed, term), PlanStatus::kOk);
+    ASSERT_EQ(deferred.solve(map, s, g, 100 + seed, term), PlanStatus::kOk);
+    const std::vector<Point2D> old(deferred.path().begin(), deferred.path().end());
+    // A 0.4 m box on the old path 4 m from the start, the robot 1.2 m before it.
+    double along = 0.0;
+    Point2D box_c = old.back();
+    Point2D robot = old.front();
+    for (std::size_t i = 1; i < old.size(); ++i) {
+      const double len = std::hypot(old[i].x_m - old[i - 1].x_m, old[i].y_m - old[i - 1].y_m);
+      const auto at = [&](double d) {
+        const double f = std::clamp((d - along) / len, 0.0, 1.0);
+        return Point2D{old[i - 1].x_m + f * (old[i].x_m - old[i - 1].x_m),
+                       old[i - 1].y_m + f * (old[i].y_m - old[i - 1].y_m)};
+      };
+      if (along <= 2.8 && 2.8 < along + len) robot = at(2.8);
+      if (along <= 4.0 && 4.0 < along + len) {
+        box_c = at(4.0);
+        break;
+      }
+      along += len;
+    }
+    std::vector<Point2D> box;
+    for (double dx = -0.2; dx <= 0.2 + 1e-9; dx += 0.05) {
+      for (double dy = -0.2; dy <= 0.2 + 1e-9; dy += 0.05)
+        box.push_back({box_c.x_m + dx, box_c.y_m + dy});
+    }
+    ASSERT_EQ(scratch.replan(map, robot, g, box, seed, term), PlanStatus::kOk) << seed;
+    ASSERT_EQ(deferred.replan(map, robot, g, box, seed, term), PlanStatus::kOk) << seed;
+    const auto& st = deferred.stats();
+    scratch_max = std::max(scratch_max, scratch.stats().iterations);
+    EXPECT_LE(st.iterations, n) << seed;
+    if (scratch.stats().iterations <= n) {
+      // Joined from scratch within n: nothing added, the same path as before the change.
+      ++below;
+      EXPECT_EQ(st.seeded_after_iterations, -1) << seed;
+      EXPECT_EQ(st.reused_nodes, 0) << seed;
+      EXPECT_EQ(st.iterations, scratch.stats().iterations) << seed;
+      ASSERT_EQ(deferred.path().size(), scratch.path().size()) << seed;
+      for (std::size_t i = 0; i < deferred.path().size(); ++i) {
+        EXPECT_EQ(deferred.path()[i].x_m, scratch.path()[i].x_m) << seed;
+        EXPECT_EQ(deferred.path()[i].y_m, scratch.path()[i].y_m) << seed;
+      }
+    } else {
+      // Not joined by n: the old path's chains were added after exactly n iterations.
+      ++above;
+      EXPECT_EQ(st.seeded_after_iterations, n) << seed;
+      EXPECT_GT(st.reused_nodes, 0) << seed;
+    }
+    // Either way every path cell is free for the footprint, around the box.
+    const auto path = deferred.path();
+    for (std::size_t i = 1; i < path.size(); ++i) {
+      EXPECT_TRUE(map.segment_free(map.to_grid(path[i - 1]), map.to_grid(path[i]))) << seed;
+    }
+  }
+  map.clear_overlay();
+  // Both sides of the threshold occur, and from scratch the slowest replan is far beyond it.
+  EXPECT_GT(below, 0);
+  EXPECT_GT(above, 0);
+  EXPECT_GT(scratch_max, 2 * n) << "from scratch, slowest replan " << scratch_max;
+}
+
+TEST(Planner, ReplanWithoutAnOldPathToTheGoalSearchesFromScratchUnbounded) {
+  // replan() to another goal than the last path's: nothing to add, so the search is not cut
+  // at replan_seed_after_iterations (and an unreachable goal is still answered at once).
+  std::string err;
+  const auto grid = testing::cafe_traversable(&err);
+  ASSERT_GT(grid.width(), 0) << err;
+  FootprintMap map(FootprintMapOptions{.footprint_radius_m = 0.38});
+  ASSERT_EQ(map.set_map(grid), MapStatus::kOk);
+  PlannerOptions o;
+  o.replan_seed_after_iterations = 1;
+  GlobalPlanner p(o, map.geometry());
+  const auto term = Termination::iterations(1'000'000);
+  std::int64_t most = 0;
+  for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+    ASSERT_EQ(p.replan(map, {2.5, 0.8}, {9.8, 8.6}, {}, seed, term), PlanStatus::kOk);
+    EXPECT_EQ(p.stats().seeded_after_iterations, -1);
+    EXPECT_EQ(p.stats().reused_nodes, 0);
+    most = std::max(most, p.stats().iterations);
+    ASSERT_EQ(p.replan(map, {2.5, 0.8}, {9.0, 1.0}, {}, seed, term), PlanStatus::kOk);  // new goal
+  }
+  EXPECT_GT(most, 1);
+  // A box closing the ramp: the platform is unreachable, answered without searching.
+  std::vector<Point2D> wall;
+  for (double x = 0.0; x <= 14.0; x += 0.05) wall.push_back({x, 7.0});
+  EXPECT_EQ(p.replan(map, {2.5, 0.8}, {9.8, 8.6}, wall, 1, term), PlanStatus::kUnreachable);
+  EXPECT_EQ(p.stats().iterations, 0);
 }
 
 TEST(Planner, RefinementNeverLengthensAndFixesADetour) {
