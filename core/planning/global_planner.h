@@ -21,8 +21,10 @@
 // samples come from the narrow-passage cells (narrow_sample_fraction), where there are any.
 // The literal rule is extend_candidates 1, narrow_sample_fraction 0, obstacle_backoff_m 0.005.
 //
-// Replanning to the same goal starts both trees from the still-free parts of the last path
-// (replan_reuse_path), so the search only has to get around what blocks it.
+// Replanning to the same goal searches from scratch for replan_seed_after_iterations (so the
+// route around the new obstacle is chosen freely), then adds the still-free parts of the last
+// path to both trees (replan_reuse_path), which then join at once in the common case: the
+// replan's cost is bounded even when the goal lies behind a long narrow passage.
 // The fixed-step RRT differs only in the extension (at most σ, dropped when it collides) and
 // in joining (candidates within σ). RRT-Connect extends one tree by σ towards x_rand and then
 // greedily steps the other tree towards the new node.

@@ -548,14 +548,20 @@ void variants(const BenchMap& m, int runs, double budget_ms) {
   }
 }
 
-void replanning(BenchMap& m, int runs, double budget_ms, bool reuse) {
+// seed_after: PlannerOptions::replan_seed_after_iterations (0: the old path's chains seed the
+// trees at once; the default: after that many iterations from scratch).
+void replanning(BenchMap& m, int runs, double budget_ms, bool reuse,
+                int seed_after = PlannerOptions{}.replan_seed_after_iterations) {
   // For each query: plan, then a 0.5 m box appears on the path halfway along it (as the local
   // costmap would see it: one obstacle point per 0.05 m cell) and the robot, now 1 m further
   // along, asks for a new path. Latency = replan(): overlay + relabel + search + smoothing.
-  std::printf("\n### Replanning latency on %s (obstacle seen -> new path), %s\n\n", m.name.c_str(),
+  std::printf("\n### Replanning latency on %s (obstacle seen -> new path), %s", m.name.c_str(),
               reuse ? "reusing the old path" : "from scratch");
+  if (reuse) std::printf(" after %d iterations from scratch", seed_after);
+  std::printf("\n\n");
   PlannerOptions options;
   options.replan_reuse_path = reuse;
+  options.replan_seed_after_iterations = seed_after;
   GlobalPlanner planner(options, m.grid.geometry());
   const Termination term{1'000'000'000,
                          std::chrono::microseconds(static_cast<long>(budget_ms * 1000)), nullptr};
@@ -743,6 +749,7 @@ int main(int argc, char** argv) {
   print_header();
   if (want_replanning) {  // the replanning section alone, on the café
     replanning(all.front(), runs, budget_ms, false);
+    replanning(all.front(), runs, budget_ms, true, 0);
     replanning(all.front(), runs, budget_ms, true);
     return 0;
   }
@@ -777,6 +784,7 @@ int main(int argc, char** argv) {
   if (only.empty()) {  // both on the café map, the first one
     fig7(all.front(), runs, budget_ms);
     replanning(all.front(), runs, budget_ms, false);
+    replanning(all.front(), runs, budget_ms, true, 0);
     replanning(all.front(), runs, budget_ms, true);
   }
   return 0;
