@@ -55,6 +55,9 @@ Expected<std::unique_ptr<PlanWorker>> PlanWorker::create(const ControllerOptions
     return Error{std::string("traversable map unusable for planning: ") + planning::to_string(s)};
   }
   w->planner_ = std::make_unique<planning::GlobalPlanner>(options.planner, traversable.geometry());
+  // The landmark bound once per static map: without it refinement tests paths against the
+  // straight line and refines round every table (overlays keep the bound valid).
+  (void)w->planner_->prepare(w->map_);
   w->msg_ = std::make_unique<PlanRequestMsg>();
   return w;
 }

@@ -810,6 +810,9 @@ TEST(Planner, CafeReplanAddsTheOldPathAfterTheScratchIterationsAndIsBounded) {
   const auto term = Termination::iterations(1'000'000);
   PlannerOptions scratch_o;
   scratch_o.replan_reuse_path = false;
+  // A replan to the same goal never refines (latency first); the from-scratch reference must
+  // not either, or its iterations and path would include refinement rounds.
+  scratch_o.refine_rounds = 0;
   const PlannerOptions deferred_o;  // the defaults
   const std::int64_t n = deferred_o.replan_seed_after_iterations;
   ASSERT_GT(n, 0);
