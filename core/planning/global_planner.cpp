@@ -494,9 +494,8 @@ PlanStatus GlobalPlanner::solve(const FootprintMap& map, const core::Point2D& st
     // (against the lower bound), until the rounds or the termination condition run out.
     const double straight = distance(s, g);
     const double ratio = options_.refine_target_ratio;
-    // A replan to the same goal keeps its first path: the robot is waiting for it (latency
-    // first), and the path it replaces had its refinement.
-    const int rounds = reuse >= 2 ? 0 : options_.refine_rounds;
+    // A replan to the same goal refines less: the robot is waiting for it (latency first).
+    const int rounds = reuse >= 2 ? options_.replan_refine_rounds : options_.refine_rounds;
     const bool bounded = bound_.matches(map);
     double lower = bounded ? bound_.lower_bound(s, g) : straight;
     if (bounded && ratio > 0.0 && rounds > 0 && best > ratio * lower) {

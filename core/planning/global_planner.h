@@ -37,8 +37,8 @@
 // prepare() was not called). It undoes the first path's worst detours (the wrong side of an
 // obstacle, which no smoothing can change) and costs nothing on the queries whose first path
 // is provably close to the optimum. When refinement stops on the bound, the path is within
-// refine_target_ratio of the optimal length. A replan() to the same goal does not refine
-// (latency first: the robot waits for it, and the path it replaces was refined).
+// refine_target_ratio of the optimal length. A replan() to the same goal refines at most
+// replan_refine_rounds times (0 by default: latency first, the robot waits for it).
 //
 // Queries are answered like OMPL's solve(termination): a status with distinct failures. Start
 // and goal are validated first; two valid points in different free components (labelled once
@@ -128,6 +128,12 @@ struct PlannerOptions {
   /// Refinement samples inside the ellipse whose major axis is this times the best smoothed
   /// length (raw RRT paths are longer than their smoothing, so 1.0 is too tight); 0: anywhere.
   double refine_ellipse_slack = 1.2;
+  /// replan() to the same goal: refinement rounds (the same bound test as refine_rounds).
+  /// 0 by default: replans are latency-bound (issue 9: ≤ 2 ms). A replan around a passing
+  /// person can take the far side of a table (task5 seeds 1 and 7 on the mapped café: 25.7
+  /// and 28.0 m against 15.3 m); 1 round shortened those to 20.9 and 17.3 m but made seed 1's
+  /// replan 2.48 ms (docs/benchmarks.md, issue 9).
+  int replan_refine_rounds = 0;
   /// replan() to the same goal: the trees start from what is still free of the previous path
   /// (the robot's tree from the farthest old vertex it sees, onwards while the old edges are
   /// free; the goal's tree from the goal backwards the same way), so the search only has to
