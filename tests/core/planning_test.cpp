@@ -1205,5 +1205,39 @@ TEST(MovingAi, SharedMapsLoad) {
   }
 }
 
+TEST(Planner, SameGoalReplansRefineOnlyWhenAskedTo) {
+  // replan_refine_rounds: 0 by default (a replan's latency first); 1 lets a replan whose path
+  // the bound cannot vouch for run one refinement round, never lengthening the path.
+  std::string err;
+  const auto grid = testing::cafe_traversable(&err);
+  ASSERT_GT(grid.width(), 0) << err;
+  FootprintMap map(FootprintMapOptions{.footprint_radius_m = 0.32});
+  ASSERT_EQ(map.set_map(grid), MapStatus::kOk);
+  const Point2D s{0.8, 8.5};  // the detour query of RefinementNeverLengthensAndFixesADetour
+  const Point2D g{3.0, 2.2};
+  const auto term = Termination::iterations(100'000);
+  PlannerOptions base;
+  base.refine_rounds = 0;  // first paths keep their detours, so the replans have work to do
+  PlannerOptions asked = base;
+  asked.replan_refine_rounds = 1;
+  ASSERT_EQ(PlannerOptions{}.replan_refine_rounds, 0);
+  GlobalPlanner plain(base, grid.geometry());
+  GlobalPlanner refining(asked, grid.geometry());
+  ASSERT_TRUE(plain.prepare(map));
+  ASSERT_TRUE(refining.prepare(map));
+  int refined = 0;
+  for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+    ASSERT_EQ(plain.solve(map, s, g, seed, term), PlanStatus::kOk);
+    ASSERT_EQ(refining.solve(map, s, g, seed, term), PlanStatus::kOk);
+    ASSERT_EQ(plain.replan(map, s, g, {}, seed + 50, term), PlanStatus::kOk);
+    ASSERT_EQ(refining.replan(map, s, g, {}, seed + 50, term), PlanStatus::kOk);
+    EXPECT_EQ(plain.stats().refine_rounds, 0) << seed;
+    EXPECT_LE(refining.stats().refine_rounds, 1) << seed;
+    refined += refining.stats().refine_rounds;
+    EXPECT_LE(refining.stats().smoothed_length_m, plain.stats().smoothed_length_m + 1e-9) << seed;
+  }
+  EXPECT_GT(refined, 0);  // the detours happen, and the option acts on them
+}
+
 }  // namespace
 }  // namespace incline::core::planning
