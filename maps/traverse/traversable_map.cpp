@@ -778,31 +778,14 @@ struct Classifier {
     int next = 0;
     for (std::size_t s = 0; s < n; ++s) {
       if (!g.ground(s) || comp[s] >= 0) continue;
-      members.clear();
-      stack.push_back(s);
-      comp[s] = next;
+      flood8(s, next++, comp, stack, members,
+             [&](std::size_t i, std::size_t j) { return g.joined(i, j); });
       float widest = 0.0f;
-      while (!stack.empty()) {
-        const std::size_t i = stack.back();
-        stack.pop_back();
-        members.push_back(i);
-        widest = std::max(widest, df.data()[i]);
-        int x = 0;
-        int y = 0;
-        cell_xy(i, x, y);
-        for (const Nbr& nb : kNbr8) {
-          if (!g.inside(x + nb.dx, y + nb.dy)) continue;
-          const std::size_t j = g.at(x + nb.dx, y + nb.dy);
-          if (comp[j] >= 0 || !g.joined(i, j)) continue;
-          comp[j] = next;
-          stack.push_back(j);
-        }
-      }
+      for (std::size_t i : members) widest = std::max(widest, df.data()[i]);
       // The disc reaches half a cell past the boundary cell's centre.
       if (static_cast<double>(widest) + 0.5 * r < o.footprint_radius_m) {
         for (std::size_t i : members) narrow[i] = 1;
       }
-      ++next;
     }
   }
 
@@ -888,29 +871,14 @@ struct Classifier {
     // Treads of a few cells are noise at the foot of a face, not a staircase to guard.
     std::vector<std::uint8_t> big_tread(n, 0);
     {
-      std::vector<std::uint8_t> seen(n, 0);
+      std::vector<int> comp(n, -1);
       std::vector<std::size_t> stack;
       std::vector<std::size_t> members;
+      int next = 0;
       for (std::size_t s0 = 0; s0 < n; ++s0) {
-        if (tread[s0] == 0 || seen[s0] != 0) continue;
-        members.clear();
-        stack.push_back(s0);
-        seen[s0] = 1;
-        while (!stack.empty()) {
-          const std::size_t i = stack.back();
-          stack.pop_back();
-          members.push_back(i);
-          int x = 0;
-          int y = 0;
-          cell_xy(i, x, y);
-          for (const Nbr& nb : kNbr8) {
-            if (!g.inside(x + nb.dx, y + nb.dy)) continue;
-            const std::size_t j = g.at(x + nb.dx, y + nb.dy);
-            if (tread[j] == 0 || seen[j] != 0) continue;
-            seen[j] = 1;
-            stack.push_back(j);
-          }
-        }
+        if (tread[s0] == 0 || comp[s0] >= 0) continue;
+        flood8(s0, next++, comp, stack, members,
+               [&](std::size_t, std::size_t j) { return tread[j] != 0; });
         if (members.size() >= kMinSlopeCells) {
           for (std::size_t i : members) big_tread[i] = 1;
         }
@@ -938,6 +906,43 @@ struct Classifier {
     mark(stair, o.stair_top_band_m, stair_top);
   }
 
+  // The 8-connected component of `seed` over the cells joins(i, j) admits from a member i, each
+  // labelled `id` in `label` (a labelled cell is not entered again). `members` receives the
+  // component in visiting order; `stack` is scratch.
+  template <class Joins>
+  void flood8(std::size_t seed, int id, std::vector<int>& label, std::vector<std::size_t>& stack,
+              std::vector<std::size_t>& members, Joins joins) const {
+    members.clear();
+    stack.push_back(seed);
+    label[seed] = id;
+    while (!stack.empty()) {
+      const std::size_t i = stack.back();
+      stack.pop_back();
+      members.push_back(i);
+      int x = 0;
+      int y = 0;
+      cell_xy(i, x, y);
+      for (const Nbr& nb : kNbr8) {
+        if (!g.inside(x + nb.dx, y + nb.dy)) continue;
+        const std::size_t j = g.at(x + nb.dx, y + nb.dy);
+        if (label[j] >= 0 || !joins(i, j)) continue;
+        label[j] = id;
+        stack.push_back(j);
+      }
+    }
+  }
+
+  // A slope region under construction: its cells in `members` are the component itself
+  // [0, n_core), then its downhill extension [n_core, n_downhill), then the uphill one.
+  struct SlopeRegion {
+    int id = 0;
+    double ux = 0.0;  // uphill unit vector
+    double uy = 0.0;
+    double run_m = 0.0;  // one layer's run along the fall line
+    std::size_t n_core = 0;
+    std::size_t n_downhill = 0;
+  };
+
   // Slope regions: components of gentle (or steep) stack cells, extended by one layer's run
   // along the fall line (gentle: downhill only, to the foot of the slope; steep: both ways);
   // the gentle regions' lateral boundary gets the side-edge band.
@@ -956,138 +961,153 @@ struct Classifier {
       const bool is_steep = pass == 1;
       for (std::size_t s = 0; s < n; ++s) {
         if (mask[s] == 0 || comp[s] >= 0) continue;
-        members.clear();
-        stack.push_back(s);
-        comp[s] = next;
+        SlopeRegion sr;
+        sr.id = next++;
+        flood8(s, sr.id, comp, stack, members,
+               [&](std::size_t i, std::size_t j) { return mask[j] != 0 && g.joined(i, j); });
+        // Components of a few cells are noise on a surface, not a slope with sides and a foot.
+        if (members.size() < kMinSlopeCells) continue;
         PlaneFit fit;
-        while (!stack.empty()) {
-          const std::size_t i = stack.back();
-          stack.pop_back();
-          members.push_back(i);
+        for (std::size_t i : members) {
           int x = 0;
           int y = 0;
           cell_xy(i, x, y);
           fit.add(x * r, y * r, g.row[i] * r);
-          for (const Nbr& nb : kNbr8) {
-            if (!g.inside(x + nb.dx, y + nb.dy)) continue;
-            const std::size_t j = g.at(x + nb.dx, y + nb.dy);
-            if (mask[j] == 0 || comp[j] >= 0 || !g.joined(i, j)) continue;
-            comp[j] = next;
-            stack.push_back(j);
-          }
         }
-        const int id = next++;
         double a = 0;
         double b = 0;
-        // Components of a few cells are noise on a surface, not a slope with sides and a foot.
-        if (members.size() < kMinSlopeCells || !fit.solve(a, b)) continue;
+        if (!fit.solve(a, b)) continue;
         const double grad = std::hypot(a, b);
         if (grad < 1e-3) continue;
-        const double ux = a / grad;  // uphill unit vector
-        const double uy = b / grad;
-        const double run = std::min(d / grad, 1.0);
-        for (std::size_t i : members) region[i] = id;
-        // Extend from the region's cells along the fall line. Gentle regions are extended uphill
-        // too, to the top of the slope (its last layer, in the row of the surface it climbs to, is
-        // invisible to stacks as well: 0.36 m of the café's ramp when its top lies 3 cm into that
-        // row); the part of that extension on the surface beyond the top is flat ground of the same
-        // row, and gets no side edges there.
-        const std::size_t n_core = members.size();
-        std::size_t n_downhill = n_core;
-        for (int dir = -1; dir <= 1; dir += 2) {
-          if (dir > 0) n_downhill = members.size();
-          // By index over the cells present when this direction starts: the loop appends to
-          // `members`, which would invalidate a range-for's iterators.
-          const std::size_t n_from = dir > 0 ? n_core : members.size();
-          for (std::size_t k = 0; k < n_from; ++k) {
-            const std::size_t i = members[k];
-            int x = 0;
-            int y = 0;
-            cell_xy(i, x, y);
-            std::size_t prev = i;
-            for (double t = 0.5 * r; t <= run; t += 0.5 * r) {
-              const int qx = static_cast<int>(std::floor(x + 0.5 + dir * ux * t / r));
-              const int qy = static_cast<int>(std::floor(y + 0.5 + dir * uy * t / r));
-              if (!g.inside(qx, qy)) break;
-              const std::size_t q = g.at(qx, qy);
-              if (q == prev) continue;
-              if (!g.joined(prev, q)) break;
-              if (region[q] == id) {
-                prev = q;
-                continue;
-              }
-              if (region[q] >= 0 || gentle[q] != 0 || steep[q] != 0) break;
-              // Downhill the ground must not rise, uphill not fall.
-              if (dir < 0 ? g.row[q] > g.row[prev] : g.row[q] < g.row[prev]) break;
-              region[q] = id;
-              members.push_back(q);
-              prev = q;
-            }
-          }
-        }
+        sr.ux = a / grad;
+        sr.uy = b / grad;
+        sr.run_m = std::min(d / grad, 1.0);
+        for (std::size_t i : members) region[i] = sr.id;
+        extend_along_fall_line(sr, gentle, steep, region, members);
         for (std::size_t i : members) mask[i] = 1;
-        if (is_steep) continue;
-        // Lateral boundary: a neighbour outside the region across the fall line (for the uphill
-        // extension, one that is not ground of the same surface: a side, not the plateau); for
-        // the downhill extension, with no cell of the region a few cells further out that way (a
-        // notch in the region's foot, where the extensions of neighbouring rows reach the floor
-        // at different places, is not a side). The band is measured from the slope's actual side:
-        // cells outside it that are already untraversable (its side reads as a step, steep or
-        // stairs there) count towards the band's width.
-        const int units = static_cast<int>(std::lround(o.slope_edge_band_m / r * kOrtho));
-        if (units <= 0) continue;
-        const int band_cells = (units + kOrtho - 1) / kOrtho;
-        std::vector<std::vector<std::size_t>> edge(static_cast<std::size_t>(band_cells));
-        for (std::size_t m_i = 0; m_i < members.size(); ++m_i) {
-          const std::size_t i = members[m_i];
-          const bool uphill_part = m_i >= n_downhill;
-          const bool downhill_part = m_i >= n_core && !uphill_part;
-          int x = 0;
-          int y = 0;
-          cell_xy(i, x, y);
-          int cover = band_cells;  // the fewest blocked cells outside along a lateral side
-          for (int k = 0; k < 4; ++k) {
-            const Nbr& nb = kNbr8[static_cast<std::size_t>(k)];
-            if (std::abs(nb.dx * ux + nb.dy * uy) >= 0.5) continue;
-            if (!g.inside(x + nb.dx, y + nb.dy)) {
-              cover = 0;
-              continue;
-            }
-            const std::size_t j = g.at(x + nb.dx, y + nb.dy);
-            if (region[j] == id) continue;
-            if (uphill_part && g.joined(i, j)) continue;
-            bool notch = false;
-            for (int k2 = 2; downhill_part && k2 <= kNotchCells && !notch; ++k2) {
-              if (!g.inside(x + k2 * nb.dx, y + k2 * nb.dy)) break;
-              notch = region[g.at(x + k2 * nb.dx, y + k2 * nb.dy)] == id;
-            }
-            if (notch) continue;
-            // Blocked cells of the slope's own surface only (joined to it, ground): not a wall
-            // or the floor beside a raised slope.
-            int c = 0;
-            std::size_t prev = i;
-            while (c < band_cells) {
-              const int qx = x + (c + 1) * nb.dx;
-              const int qy = y + (c + 1) * nb.dy;
-              if (!g.inside(qx, qy)) break;
-              const std::size_t q = g.at(qx, qy);
-              if (blocked[q] == 0 || !g.ground(q) || !g.joined(prev, q)) break;
-              prev = q;
-              ++c;
-            }
-            cover = std::min(cover, c);
+        if (!is_steep) mark_side_band(sr, members, region, blocked, geo, slope_edge);
+      }
+    }
+  }
+
+  // Extends a region from its component's cells along the fall line, by one layer's run each
+  // way. Gentle regions are extended uphill too, to the top of the slope (its last layer, in the
+  // row of the surface it climbs to, is invisible to stacks as well: 0.36 m of the café's ramp
+  // when its top lies 3 cm into that row); the part of that extension on the surface beyond the
+  // top is flat ground of the same row, and gets no side edges there.
+  void extend_along_fall_line(SlopeRegion& sr, const std::vector<std::uint8_t>& gentle,
+                              const std::vector<std::uint8_t>& steep, std::vector<int>& region,
+                              std::vector<std::size_t>& members) const {
+    sr.n_core = members.size();
+    for (int dir = -1; dir <= 1; dir += 2) {
+      if (dir > 0) sr.n_downhill = members.size();
+      // By index over the component's cells: the loop appends to `members`, which would
+      // invalidate a range-for's iterators.
+      for (std::size_t k = 0; k < sr.n_core; ++k) {
+        const std::size_t i = members[k];
+        int x = 0;
+        int y = 0;
+        cell_xy(i, x, y);
+        std::size_t prev = i;
+        for (double t = 0.5 * r; t <= sr.run_m; t += 0.5 * r) {
+          const int qx = static_cast<int>(std::floor(x + 0.5 + dir * sr.ux * t / r));
+          const int qy = static_cast<int>(std::floor(y + 0.5 + dir * sr.uy * t / r));
+          if (!g.inside(qx, qy)) break;
+          const std::size_t q = g.at(qx, qy);
+          if (q == prev) continue;
+          if (!g.joined(prev, q)) break;
+          if (region[q] == sr.id) {
+            prev = q;
+            continue;
           }
-          if (cover < band_cells) edge[static_cast<std::size_t>(cover)].push_back(i);
+          if (region[q] >= 0 || gentle[q] != 0 || steep[q] != 0) break;
+          // Downhill the ground must not rise, uphill not fall.
+          if (dir < 0 ? g.row[q] > g.row[prev] : g.row[q] < g.row[prev]) break;
+          region[q] = sr.id;
+          members.push_back(q);
+          prev = q;
         }
-        for (int c = 0; c < band_cells; ++c) {
-          const auto& seeds = edge[static_cast<std::size_t>(c)];
-          const int reach = units - c * kOrtho;
-          if (seeds.empty() || reach <= 0) continue;
-          const auto& dist = geo.run(seeds, reach, [&](std::size_t j) { return region[j] == id; });
-          for (std::size_t i : members) {
-            if (dist[i] < reach) slope_edge[i] = 1;
-          }
-        }
+      }
+    }
+  }
+
+  // How many of the band's `band_cells` a lateral side of member `m_i` already covers with
+  // untraversable cells (band_cells when it has no lateral side). A side is a neighbour outside
+  // the region across the fall line; for the uphill extension, one that is not ground of the
+  // same surface (a side, not the plateau); for the downhill extension, one with no cell of the
+  // region a few cells further out that way (a notch in the region's foot, where the extensions
+  // of neighbouring rows reach the floor at different places, is not a side).
+  [[nodiscard]] int side_cover(const SlopeRegion& sr, const std::vector<std::size_t>& members,
+                               std::size_t m_i, const std::vector<int>& region,
+                               const std::vector<std::uint8_t>& blocked, int band_cells) const {
+    const std::size_t i = members[m_i];
+    const bool uphill_part = m_i >= sr.n_downhill;
+    const bool downhill_part = m_i >= sr.n_core && !uphill_part;
+    int x = 0;
+    int y = 0;
+    cell_xy(i, x, y);
+    int cover = band_cells;
+    for (std::size_t k = 0; k < 4; ++k) {  // the 4-neighbours
+      const Nbr& nb = kNbr8[k];
+      if (std::abs(nb.dx * sr.ux + nb.dy * sr.uy) >= 0.5) continue;
+      if (!g.inside(x + nb.dx, y + nb.dy)) {
+        cover = 0;
+        continue;
+      }
+      const std::size_t j = g.at(x + nb.dx, y + nb.dy);
+      if (region[j] == sr.id) continue;
+      if (uphill_part && g.joined(i, j)) continue;
+      if (downhill_part && notch_beyond(sr.id, x, y, nb, region)) continue;
+      // Blocked cells of the slope's own surface only (joined to it, ground): not a wall or the
+      // floor beside a raised slope.
+      int c = 0;
+      std::size_t prev = i;
+      while (c < band_cells) {
+        const int qx = x + (c + 1) * nb.dx;
+        const int qy = y + (c + 1) * nb.dy;
+        if (!g.inside(qx, qy)) break;
+        const std::size_t q = g.at(qx, qy);
+        if (blocked[q] == 0 || !g.ground(q) || !g.joined(prev, q)) break;
+        prev = q;
+        ++c;
+      }
+      cover = std::min(cover, c);
+    }
+    return cover;
+  }
+
+  // Whether the region resumes 2..kNotchCells cells from (x, y) in direction nb.
+  [[nodiscard]] bool notch_beyond(int id, int x, int y, const Nbr& nb,
+                                  const std::vector<int>& region) const {
+    for (int k = 2; k <= kNotchCells; ++k) {
+      if (!g.inside(x + k * nb.dx, y + k * nb.dy)) return false;
+      if (region[g.at(x + k * nb.dx, y + k * nb.dy)] == id) return true;
+    }
+    return false;
+  }
+
+  // The side-edge band of a gentle region, measured from the slope's actual side: cells outside
+  // it that are already untraversable (its side reads as a step, steep or stairs there) count
+  // towards the band's width.
+  void mark_side_band(const SlopeRegion& sr, const std::vector<std::size_t>& members,
+                      const std::vector<int>& region, const std::vector<std::uint8_t>& blocked,
+                      Geodesic& geo, std::vector<std::uint8_t>& slope_edge) const {
+    const int units = static_cast<int>(std::lround(o.slope_edge_band_m / r * kOrtho));
+    if (units <= 0) return;
+    const int band_cells = (units + kOrtho - 1) / kOrtho;
+    // Seeds by how much of the band their side already covers: each gets the rest.
+    std::vector<std::vector<std::size_t>> edge(static_cast<std::size_t>(band_cells));
+    for (std::size_t m_i = 0; m_i < members.size(); ++m_i) {
+      const int cover = side_cover(sr, members, m_i, region, blocked, band_cells);
+      if (cover < band_cells) edge[static_cast<std::size_t>(cover)].push_back(members[m_i]);
+    }
+    for (int c = 0; c < band_cells; ++c) {
+      const auto& seeds = edge[static_cast<std::size_t>(c)];
+      const int reach = units - c * kOrtho;
+      if (seeds.empty() || reach <= 0) continue;
+      const auto& dist = geo.run(seeds, reach, [&](std::size_t j) { return region[j] == sr.id; });
+      for (std::size_t i : members) {
+        if (dist[i] < reach) slope_edge[i] = 1;
       }
     }
   }
