@@ -839,6 +839,7 @@ struct Classifier {
     // floor): not a tread, since the top and the foot are a step apart.
     const auto rows_of = [&](const std::vector<std::size_t>& seeds) {
       std::vector<int> levels;
+      levels.reserve(seeds.size());
       for (std::size_t i : seeds) levels.push_back(g.row[i]);
       std::sort(levels.begin(), levels.end());
       levels.erase(std::unique(levels.begin(), levels.end()), levels.end());
@@ -1009,7 +1010,8 @@ struct Classifier {
         int y = 0;
         cell_xy(i, x, y);
         std::size_t prev = i;
-        for (double t = 0.5 * r; t <= sr.run_m; t += 0.5 * r) {
+        for (int half_steps = 1; half_steps * 0.5 * r <= sr.run_m; ++half_steps) {
+          const double t = half_steps * 0.5 * r;
           const int qx = static_cast<int>(std::floor(x + 0.5 + dir * sr.ux * t / r));
           const int qy = static_cast<int>(std::floor(y + 0.5 + dir * sr.uy * t / r));
           if (!g.inside(qx, qy)) break;
@@ -1187,7 +1189,7 @@ void heightmap_method(const VoxelColumns& cols, const TraverseOptions& o, const 
   const int win = std::max(1, static_cast<int>(std::lround(o.heightmap_window_m / r)));
   // Integral images of the plane-fit sums (cell coordinates relative to the window centre
   // are recovered from the absolute ones).
-  const auto W = static_cast<std::size_t>(w + 1);
+  const std::size_t W = static_cast<std::size_t>(w) + 1;
   std::array<std::vector<double>, 9> S;
   for (auto& s : S) s.assign(W * static_cast<std::size_t>(h + 1), 0.0);
   for (int y = 0; y < h; ++y) {
