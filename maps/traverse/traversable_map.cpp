@@ -594,6 +594,16 @@ struct Classifier {
     x = static_cast<int>(i % static_cast<std::size_t>(g.w));
     y = static_cast<int>(i / static_cast<std::size_t>(g.w));
   }
+  // Calls f(j) for each 8-neighbour j of cell i inside the grid.
+  template <class F>
+  void for_each_nbr8(std::size_t i, F f) const {
+    int x = 0;
+    int y = 0;
+    cell_xy(i, x, y);
+    for (const Nbr& nb : kNbr8) {
+      if (g.inside(x + nb.dx, y + nb.dy)) f(g.at(x + nb.dx, y + nb.dy));
+    }
+  }
 
   // Eqs. (1)-(2) over stacks of N layers: alpha[i] = the steepest stack through cell i.
   void slopes() {
@@ -623,16 +633,11 @@ struct Classifier {
     {
       for (std::size_t i = 0; i < n; ++i) {
         if (!g.ground(i)) continue;
-        int x = 0;
-        int y = 0;
-        cell_xy(i, x, y);
-        for (const Nbr& nb : kNbr8) {
-          if (!g.inside(x + nb.dx, y + nb.dy)) continue;
-          const std::size_t j = g.at(x + nb.dx, y + nb.dy);
-          if (!g.joined(i, j)) continue;
+        for_each_nbr8(i, [&](std::size_t j) {
+          if (!g.joined(i, j)) return;
           if (level(j) < level(i)) seeds_lo.push_back(i);
           if (level(j) > level(i)) seeds_hi.push_back(i);
-        }
+        });
       }
       const int band = static_cast<int>(std::ceil(d / std::tan(kMinSlopeRad) / r)) * kOrtho;
       const auto same_level = [&](std::size_t i, std::size_t j) { return level(i) == level(j); };
@@ -655,13 +660,8 @@ struct Classifier {
       // Seeds: cells just outside the band on either side, joined to a band cell.
       for (std::size_t i = 0; i < n; ++i) {
         if (!g.ground(i) || !in_band(i)) continue;
-        int x = 0;
-        int y = 0;
-        cell_xy(i, x, y);
-        for (const Nbr& nb : kNbr8) {
-          if (!g.inside(x + nb.dx, y + nb.dy)) continue;
-          const std::size_t j = g.at(x + nb.dx, y + nb.dy);
-          if (!g.joined(i, j) || seeded[j] != 0) continue;
+        for_each_nbr8(i, [&](std::size_t j) {
+          if (!g.joined(i, j) || seeded[j] != 0) return;
           const int lv = level(j);
           if (lv < L) {
             seeds_lo.push_back(j);
@@ -670,7 +670,7 @@ struct Classifier {
             seeds_hi.push_back(j);
             seeded[j] = 1;
           }
-        }
+        });
       }
       for (std::size_t s : seeds_lo) seeded[s] = 0;
       for (std::size_t s : seeds_hi) seeded[s] = 0;
@@ -755,20 +755,15 @@ struct Classifier {
   void narrow_patches(std::vector<std::uint8_t>& narrow) {
     const std::size_t n = size();
     std::vector<std::uint8_t> boundary(n, 0);
-    for (int y = 0; y < g.h; ++y) {
-      for (int x = 0; x < g.w; ++x) {
-        const std::size_t i = g.at(x, y);
-        if (g.kind[i] == Kind::kObstacle || g.kind[i] == Kind::kFace) {
-          boundary[i] = 1;
-          continue;
-        }
-        if (!g.ground(i)) continue;
-        for (const Nbr& nb : kNbr8) {
-          if (!g.inside(x + nb.dx, y + nb.dy)) continue;
-          const std::size_t j = g.at(x + nb.dx, y + nb.dy);
-          if (g.ground(j) && !g.joined(i, j)) boundary[i] = 1;
-        }
+    for (std::size_t i = 0; i < n; ++i) {
+      if (g.kind[i] == Kind::kObstacle || g.kind[i] == Kind::kFace) {
+        boundary[i] = 1;
+        continue;
       }
+      if (!g.ground(i)) continue;
+      for_each_nbr8(i, [&](std::size_t j) {
+        if (g.ground(j) && !g.joined(i, j)) boundary[i] = 1;
+      });
     }
     DistanceField df(cols.geometry());
     df.compute_from_mask(boundary.data());
@@ -920,16 +915,11 @@ struct Classifier {
       const std::size_t i = stack.back();
       stack.pop_back();
       members.push_back(i);
-      int x = 0;
-      int y = 0;
-      cell_xy(i, x, y);
-      for (const Nbr& nb : kNbr8) {
-        if (!g.inside(x + nb.dx, y + nb.dy)) continue;
-        const std::size_t j = g.at(x + nb.dx, y + nb.dy);
-        if (label[j] >= 0 || !joins(i, j)) continue;
+      for_each_nbr8(i, [&](std::size_t j) {
+        if (label[j] >= 0 || !joins(i, j)) return;
         label[j] = id;
         stack.push_back(j);
-      }
+      });
     }
   }
 
