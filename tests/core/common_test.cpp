@@ -1,8 +1,11 @@
+#include <array>
+#include <cstdint>
 #include <numbers>
 
 #include <gtest/gtest.h>
 
 #include "core/common/pose2d.h"
+#include "core/common/xoshiro.h"
 
 namespace incline::core {
 namespace {
@@ -48,6 +51,54 @@ TEST(Pose2D, TransformPoint) {
   transform_point({1.0, 1.0, kPi / 2}, 1.0, 0.0, x, y);
   EXPECT_NEAR(x, 1.0, 1e-12);
   EXPECT_NEAR(y, 2.0, 1e-12);
+}
+
+// The first outputs for seed 1, from an independent implementation of splitmix64 seeding and
+// xoshiro256** (a Python transcription of the reference C code).
+TEST(Xoshiro256, MatchesTheReferenceSequence) {
+  Xoshiro256 r(1);
+  EXPECT_EQ(r.next(), 0xb3f2af6d0fc710c5ULL);
+  EXPECT_EQ(r.next(), 0x853b559647364ceaULL);
+  EXPECT_EQ(r.next(), 0x92f89756082a4514ULL);
+  r.reseed(1);
+  EXPECT_EQ(r.next(), 0xb3f2af6d0fc710c5ULL);
+}
+
+TEST(Xoshiro256, SeedsGiveDistinctSequencesZeroIncluded) {
+  Xoshiro256 a(0);
+  Xoshiro256 b(1);
+  EXPECT_NE(a.next(), 0U);
+  EXPECT_NE(a.next(), b.next());
+}
+
+TEST(Xoshiro256, UniformStaysInItsInterval) {
+  Xoshiro256 r(3);
+  for (int i = 0; i < 10000; ++i) {
+    const double u = r.uniform();
+    ASSERT_GE(u, 0.0);
+    ASSERT_LT(u, 1.0);
+    const double v = r.uniform(-2.0, 5.0);
+    ASSERT_GE(v, -2.0);
+    ASSERT_LT(v, 5.0);
+  }
+}
+
+TEST(Xoshiro256, BelowStaysInRangeAndSpreadsEvenly) {
+  Xoshiro256 r(5);
+  EXPECT_EQ(r.below(1), 0U);
+  // n just above 2^31 takes the rejection branch on almost half of the draws.
+  constexpr std::uint32_t kN = 0x80000001U;
+  int low_half = 0;
+  constexpr int kDraws = 20000;
+  for (int i = 0; i < kDraws; ++i) {
+    const std::uint32_t k = r.below(kN);
+    ASSERT_LT(k, kN);
+    if (k < kN / 2) ++low_half;
+  }
+  EXPECT_NEAR(low_half / static_cast<double>(kDraws), 0.5, 0.016);  // 4.5 sigma
+  std::array<int, 3> counts{};
+  for (int i = 0; i < 30000; ++i) ++counts[r.below(3)];
+  for (int c : counts) EXPECT_NEAR(c, 10000, 500);  // 6 sigma
 }
 
 }  // namespace
