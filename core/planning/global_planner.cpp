@@ -403,6 +403,28 @@ double GlobalPlanner::smooth_candidate() noexcept {
   return polyline_length({cand_path_.data(), static_cast<std::size_t>(n)});
 }
 
+bool GlobalPlanner::try_grid_path(double& best, double& lower) noexcept {
+  stats_.grid_path = 1;
+  const int n = bound_.shortest_path(start_grid_, goal_grid_, cand_raw_.data(),
+                                     static_cast<int>(cand_raw_.size()));
+  lower = std::max(lower, bound_.search_bound());
+  if (n < 2) return false;
+  // Free on the static map; the overlay (a replan's obstacles) may block it.
+  for (int i = 1; i < n; ++i) {
+    if (!segment_free(cand_raw_[static_cast<std::size_t>(i - 1)],
+                      cand_raw_[static_cast<std::size_t>(i)])) {
+      return false;
+    }
+  }
+  cand_raw_count_ = n;
+  const double len = smooth_candidate();
+  if (!(len < best)) return false;
+  best = len;
+  keep_candidate();
+  stats_.grid_path = 2;
+  return true;
+}
+
 void GlobalPlanner::keep_candidate() noexcept {
   // Swapping the buffers keeps every allocation where it is.
   std::swap(raw_grid_, cand_raw_);
@@ -502,6 +524,12 @@ PlanStatus GlobalPlanner::solve(const FootprintMap& map, const core::Point2D& st
       // The landmarks cannot vouch for this path: search for a tighter bound, only as far as
       // needed to vouch for it (bounded), before paying for refinement searches.
       lower = bound_.tighten(s, g, best / ratio);
+      // Still not vouched for: the grid's shortest path (the same A*, resumed to the goal)
+      // shows the optimum's side of every obstacle, where RRT rounds may keep missing it.
+      PlanStatus why = PlanStatus::kTimeout;
+      if (options_.refine_grid_path && best > ratio * lower && !out_of_budget(termination, 0, why)) {
+        (void)try_grid_path(best, lower);
+      }
       stats_.bound_expansions = bound_.expansions();
     }
     stats_.lower_bound_m = lower * geometry_.resolution_m;

@@ -123,6 +123,14 @@ struct PlannerOptions {
   /// the optimal length (LengthBound; the straight line without prepare()): a path within it
   /// is within it of the optimum. 0: every round runs (no test).
   double refine_target_ratio = 1.10;
+  /// Refinement, first step (with prepare(), and when the bound cannot vouch for the first
+  /// path): the shortest path on the 16-move grid of the static map, from the same A* that
+  /// tightened the bound (LengthBound::shortest_path, resumed where it stopped), smoothed and
+  /// kept when shorter. It lies in the homotopy class of the optimum, which RRT rounds may
+  /// miss (random-64-64-10 1.575, room-64-64-8 1.744 after 3 rounds: docs/benchmarks.md);
+  /// the rounds run only when it still leaves the path unvouched (an overlay blocks it, or
+  /// max_path_expansions ran out). false: rounds only.
+  bool refine_grid_path = true;
   /// The landmark table prepare() builds (0 landmarks: no table, the straight-line bound).
   LengthBoundOptions length_bound{};
   /// Refinement samples inside the ellipse whose major axis is this times the best smoothed
@@ -171,6 +179,9 @@ struct PlanStats {
   int refine_improvements = 0;        ///< ... that shortened the path
   double lower_bound_m = 0.0;         ///< the lower bound on the optimal length refinement used
   int bound_expansions = 0;           ///< cells LengthBound::tighten() expanded for it
+  /// Refinement took the grid's shortest path (PlannerOptions::refine_grid_path): 0 not
+  /// tried, 1 tried but not kept (blocked by an overlay or not shorter), 2 kept.
+  int grid_path = 0;
   std::int64_t samples = 0;
   std::int64_t extensions = 0;          ///< extension attempts (samples, connect steps)
   std::int64_t extensions_blocked = 0;  ///< dropped: blocked before min_extension from x_near
@@ -270,6 +281,9 @@ class GlobalPlanner {
   PlanStatus finish(const FootprintMap& map, const core::Point2D& start, const core::Point2D& goal,
                     double best) noexcept;
   double smooth_candidate() noexcept;  // cand_raw_ -> cand_path_, returns its length (cells)
+  /// Refinement's first step: the bound's grid path into cand_raw_, checked on map_ (with its
+  /// overlay), smoothed and kept when shorter than `best` (updated). True when kept.
+  bool try_grid_path(double& best, double& lower) noexcept;
   void keep_candidate() noexcept;      // the candidate becomes the result
   bool segment_free(const GridPoint& a, const GridPoint& b) noexcept {
     ++stats_.segment_checks;

@@ -62,6 +62,7 @@ LengthBound::LengthBound(const LengthBoundOptions& options, const maps::GridGeom
   f_.assign(cells, kInf);
   stamp_.assign(cells, 0);
   moves_.assign(cells, 0);
+  came_from_.assign(cells, -1);
 }
 
 void LengthBound::heap_push(std::int32_t cell, const float* row) noexcept {
@@ -111,7 +112,8 @@ std::int32_t LengthBound::heap_pop(const float* row) noexcept {
 void LengthBound::dijkstra(std::int32_t source, float* row) noexcept {
   const int w = geometry_.width;
   std::fill(row, row + geometry_.size(), kInf);
-  heap_size_ = 0;
+  clear_heap();
+  search_active_ = false;
   row[source] = 0.0f;
   heap_push(source, row);
   while (heap_size_ > 0) {
@@ -138,6 +140,8 @@ void LengthBound::dijkstra(std::int32_t source, float* row) noexcept {
 bool LengthBound::build(const FootprintMap& map) noexcept {
   built_revision_ = 0;
   landmark_count_ = 0;
+  clear_heap();  // a search's open cells: the labelling below uses heap_ as its queue
+  search_active_ = false;
   if (!map.ready() || !(map.geometry() == geometry_) || options_.landmarks == 0) return false;
   const int w = geometry_.width;
   const auto cells = static_cast<std::int32_t>(geometry_.size());
@@ -293,57 +297,81 @@ float LengthBound::heuristic(std::int32_t c, const float* to_goal) const noexcep
   return h;
 }
 
-double LengthBound::tighten(const GridPoint& a, const GridPoint& b, double enough) noexcept {
+void LengthBound::clear_heap() noexcept {
+  for (int i = 0; i < heap_size_; ++i) {
+    heap_pos_[static_cast<std::size_t>(heap_[static_cast<std::size_t>(i)])] = -1;
+  }
+  heap_size_ = 0;
+}
+
+bool LengthBound::begin_search(const GridPoint& a, const GridPoint& b) noexcept {
+  search_active_ = false;
+  search_reached_ = false;
   expansions_ = 0;
-  const double base = lower_bound(a, b);
-  if (built_revision_ == 0 || base >= enough) return base;
+  clear_heap();
+  if (built_revision_ == 0) return false;
   const int w = geometry_.width;
   const int ax = static_cast<int>(std::floor(a.u));
   const int ay = static_cast<int>(std::floor(a.v));
   const int bx = static_cast<int>(std::floor(b.u));
   const int by = static_cast<int>(std::floor(b.v));
-  if (!free_cell(ax, ay) || !free_cell(bx, by)) return base;
+  if (!free_cell(ax, ay) || !free_cell(bx, by)) return false;
   const std::int32_t start = ay * w + ax;
   const std::int32_t goal = by * w + bx;
-  const double offsets = centre_offset(a) + centre_offset(b) + kSlackCells;
-  const auto to_bound = [&](double grid) { return grid / kGridStretch - offsets; };
-
-  float to_goal[kMaxLandmarks];
   const auto kk = static_cast<std::size_t>(options_.landmarks);
   for (int k = 0; k < landmark_count_; ++k) {
     const float dg = dist_[static_cast<std::size_t>(goal) * kk + static_cast<std::size_t>(k)];
     const float ds = dist_[static_cast<std::size_t>(start) * kk + static_cast<std::size_t>(k)];
     // A landmark reaching one end only: different components, no path, nothing to tighten
     // (the planner answers those as unreachable before asking).
-    if ((dg < kReachedBelow) != (ds < kReachedBelow)) return base;
-    to_goal[k] = dg;
+    if ((dg < kReachedBelow) != (ds < kReachedBelow)) return false;
+    to_goal_[k] = dg;
   }
-  // The heuristic: the larger of the landmarks' bound and the straight line between centres
-  // (each move costs its Euclidean length), both consistent, so f never decreases along the
-  // expansion order and the f being expanded is a lower bound on the grid distance.
-  const auto h = [&](std::int32_t c) {
-    const double du = (c % w) - bx;
-    const double dv = (c / w) - by;
-    return std::max(heuristic(c, to_goal), static_cast<float>(std::sqrt(du * du + dv * dv)));
-  };
-
+  search_start_ = start;
+  search_goal_ = goal;
+  search_offsets_ = centre_offset(a) + centre_offset(b) + kSlackCells;
   if (++search_id_ == 0) {  // wrapped: clear the stamps once
     std::fill(stamp_.begin(), stamp_.end(), 0u);
     search_id_ = 1;
   }
-  const std::uint32_t id = search_id_;
-  heap_size_ = 0;
   const auto su = static_cast<std::size_t>(start);
+  const double du = ax - bx;
+  const double dv = ay - by;
   g_[su] = 0.0f;
-  f_[su] = h(start);
-  stamp_[su] = id;
+  f_[su] = std::max(heuristic(start, to_goal_), static_cast<float>(std::sqrt(du * du + dv * dv)));
+  stamp_[su] = search_id_;
+  came_from_[su] = -1;
   heap_push(start, f_.data());
-  double bound = base;
+  search_active_ = true;
+  return true;
+}
+
+void LengthBound::run_search(double enough, int max_expansions) noexcept {
+  const int w = geometry_.width;
+  const int bx = search_goal_ % w;
+  const int by = search_goal_ / w;
+  // The heuristic: the larger of the landmarks' bound and the straight line between centres
+  // (each move costs its Euclidean length), both consistent, so f never decreases along the
+  // expansion order and the f about to be expanded is a lower bound on the grid distance.
+  const auto h = [&](std::int32_t c) {
+    const double du = (c % w) - bx;
+    const double dv = (c / w) - by;
+    return std::max(heuristic(c, to_goal_), static_cast<float>(std::sqrt(du * du + dv * dv)));
+  };
+  const std::uint32_t id = search_id_;
   while (heap_size_ > 0) {
-    const std::int32_t c = heap_pop(f_.data());
+    // Peek, so that a search stopped here resumes with this cell still open.
+    const std::int32_t c = heap_[0];
     const auto cu = static_cast<std::size_t>(c);
-    bound = std::max(bound, to_bound(static_cast<double>(f_[cu])));
-    if (c == goal || bound >= enough || ++expansions_ >= options_.max_expansions) break;
+    search_bound_ =
+        std::max(search_bound_, static_cast<double>(f_[cu]) / kGridStretch - search_offsets_);
+    if (c == search_goal_) {
+      search_reached_ = true;
+      break;
+    }
+    if (search_bound_ >= enough || expansions_ >= max_expansions) break;
+    (void)heap_pop(f_.data());
+    ++expansions_;
     const int cx = c % w;
     const int cy = c / w;
     const unsigned mask = moves_[cu];
@@ -365,14 +393,62 @@ double LengthBound::tighten(const GridPoint& a, const GridPoint& b, double enoug
       g_[nu] = ng;
       f_[nu] = ng + hn;
       stamp_[nu] = id;
+      came_from_[nu] = c;
       heap_push(ni, f_.data());
     }
   }
-  // Leave the heap empty for the next search (heap_pos_ marks membership).
-  for (int i = 0; i < heap_size_; ++i)
-    heap_pos_[static_cast<std::size_t>(heap_[static_cast<std::size_t>(i)])] = -1;
-  heap_size_ = 0;
-  return bound;
+}
+
+double LengthBound::tighten(const GridPoint& a, const GridPoint& b, double enough) noexcept {
+  const double base = lower_bound(a, b);
+  search_bound_ = base;
+  expansions_ = 0;
+  search_active_ = false;
+  if (built_revision_ == 0 || base >= enough) return base;
+  if (!begin_search(a, b)) return base;
+  search_bound_ = base;
+  run_search(enough, options_.max_expansions);
+  return search_bound_;
+}
+
+int LengthBound::shortest_path(const GridPoint& a, const GridPoint& b, GridPoint* out,
+                               int capacity) noexcept {
+  const int w = geometry_.width;
+  const auto cell_of = [&](const GridPoint& p) {
+    return static_cast<std::int32_t>(std::floor(p.v)) * w +
+           static_cast<std::int32_t>(std::floor(p.u));
+  };
+  // Resume tighten()'s search when it ran between the same cells (offsets may differ by the
+  // points within them: recompute the bound's with these).
+  if (!(search_active_ && search_start_ == cell_of(a) && search_goal_ == cell_of(b))) {
+    search_bound_ = lower_bound(a, b);
+    if (!begin_search(a, b)) return 0;
+  }
+  search_offsets_ = centre_offset(a) + centre_offset(b) + kSlackCells;
+  const int cap = options_.max_path_expansions > 0
+                      ? options_.max_path_expansions
+                      : static_cast<int>(std::min<std::size_t>(geometry_.size(), 1u << 30));
+  if (!search_reached_) run_search(std::numeric_limits<double>::infinity(), cap);
+  if (!search_reached_ || capacity < 2) return 0;
+  // Turning cells, walked back from the goal: a cell is kept when the move into it differs
+  // from the move out of it (collinear moves are one straight segment over the same cells).
+  const auto turns = [&](auto&& emit) {
+    std::int32_t next = -1;
+    for (std::int32_t c = search_goal_; c >= 0; c = came_from_[static_cast<std::size_t>(c)]) {
+      const std::int32_t prev = c == search_start_ ? -1 : came_from_[static_cast<std::size_t>(c)];
+      const bool keep = next < 0 || prev < 0 || (c - prev) != (next - c);
+      if (keep) emit(c);
+      next = c;
+    }
+  };
+  int n = 2;  // a and b
+  turns([&](std::int32_t) { ++n; });
+  if (n > capacity) return 0;
+  out[0] = a;
+  out[n - 1] = b;
+  int k = n - 2;
+  turns([&](std::int32_t c) { out[k--] = GridPoint{(c % w) + 0.5, (c / w) + 0.5}; });
+  return n;
 }
 
 }  // namespace incline::core::planning

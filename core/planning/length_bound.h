@@ -35,6 +35,10 @@ struct LengthBoundOptions {
   double min_component_share = 0.02;
   /// tighten(): most cells one query's bounded search may expand.
   int max_expansions = 4096;
+  /// shortest_path(): most cells the same search may expand in all, to the goal (0: every
+  /// cell of the map, which bounds it anyway: with a consistent heuristic no cell is expanded
+  /// twice).
+  int max_path_expansions = 0;
 };
 
 class LengthBound {
@@ -70,6 +74,21 @@ class LengthBound {
   /// after max_expansions cells. Returns max(lower_bound(a, b), that bound). Real-time safe
   /// (no allocation; bounded by max_expansions). expansions() tells how many it took.
   [[nodiscard]] double tighten(const GridPoint& a, const GridPoint& b, double enough) noexcept;
+  /// The shortest path from a to b on the same 16-move grid of the static free cells: the
+  /// search tighten(a, b, ...) left off is resumed (or a new one started) and run to b's
+  /// cell, within max_path_expansions in all. Writes a, the cell centres where the grid path
+  /// turns, and b into out[0..n) and returns n (0: not found within the expansions, different
+  /// components, or more than `capacity` vertices). Every segment crosses only cells free in
+  /// the static map (a to its cell's centre stays in that free cell; collinear moves join
+  /// into one segment); an overlay may still block it, so the caller checks it on its map.
+  /// The path is in the homotopy class of the grid optimum, which is within kGridStretch of
+  /// the any-angle optimum: smoothing it (PathSmoother) pulls it taut in that class.
+  /// Afterwards search_bound() is the lower bound from the grid distance. Real-time safe (no
+  /// allocation; bounded by max_path_expansions and the map size).
+  int shortest_path(const GridPoint& a, const GridPoint& b, GridPoint* out, int capacity) noexcept;
+  /// The lower bound (grid units) the last tighten() / shortest_path() reached.
+  [[nodiscard]] double search_bound() const noexcept { return search_bound_; }
+  /// Cells expanded by the last tighten() and the shortest_path() that resumed it.
   [[nodiscard]] int expansions() const noexcept { return expansions_; }
   [[nodiscard]] int landmark_count() const noexcept { return landmark_count_; }
   /// Cell index (row-major) of landmark k, for tests and pictures.
@@ -88,6 +107,14 @@ class LengthBound {
            free_[static_cast<std::size_t>(cy) * static_cast<std::size_t>(geometry_.width) +
                  static_cast<std::size_t>(cx)] != 0;
   }
+  /// Starts tighten()'s A* from a's cell to b's (false: nothing to search: not built, ends
+  /// not free, or in different components).
+  bool begin_search(const GridPoint& a, const GridPoint& b) noexcept;
+  /// Runs the A* begun by begin_search() until the bound reaches `enough`, the goal cell is
+  /// next to expand (search_reached_), or `max_expansions` cells were expanded in all.
+  void run_search(double enough, int max_expansions) noexcept;
+  /// Empties the heap (heap_pos_ marks membership).
+  void clear_heap() noexcept;
   /// Inserts `cell`, or moves it up after its distance row[cell] decreased.
   void heap_push(std::int32_t cell, const float* row) noexcept;
   std::int32_t heap_pop(const float* row) noexcept;
@@ -111,8 +138,17 @@ class LengthBound {
   std::vector<float> f_;              // per cell: g + h, the heap's key
   std::vector<std::uint32_t> stamp_;  // per cell: search id that set g_ (no clearing per query)
   std::vector<std::uint16_t> moves_;  // per cell: bit i set when kMoves[i] is free from it
+  std::vector<std::int32_t> came_from_;  // per cell: predecessor on the search's best path
   std::uint32_t search_id_ = 0;
   int expansions_ = 0;
+  // The search begin_search() set up (resumed by shortest_path()).
+  bool search_active_ = false;
+  bool search_reached_ = false;  // the goal cell is at the top of the heap: its g is final
+  std::int32_t search_start_ = -1;
+  std::int32_t search_goal_ = -1;
+  double search_offsets_ = 0.0;  // end points' offsets from their cell centres + kSlackCells
+  double search_bound_ = 0.0;
+  float to_goal_[kMaxLandmarks] = {};  // the goal cell's landmark distances
 };
 
 }  // namespace incline::core::planning

@@ -159,7 +159,8 @@ struct Run {
   double smooth_m = 0.0;
   double ratio = 0.0;        // smoothed / Theta*
   double ratio_a8 = 0.0;     // smoothed / A*-8
-  bool refined = false;      // at least one refinement round ran
+  bool refined = false;      // at least one refinement round ran, or the grid path was tried
+  int grid_path = 0;         // PlanStats::grid_path (0 not tried, 1 tried, 2 kept)
   double bound_ratio = 0.0;  // the planner's lower bound / Theta* (0 for a direct path)
 };
 
@@ -231,15 +232,20 @@ void print_row(const Row& r) {
   // Refinement: how many runs it touched, and how tight the lower bound was (bound / Theta*
   // must stay at or below 1 up to the grid's stretch; 1 is exact).
   int refined = 0;
+  int grid_tried = 0;
+  int grid_kept = 0;
   std::vector<double> bound;
   for (const auto& x : r.runs) {
     refined += x.refined ? 1 : 0;
+    grid_tried += x.grid_path > 0 ? 1 : 0;
+    grid_kept += x.grid_path == 2 ? 1 : 0;
     if (x.ok && x.reference && x.bound_ratio > 0.0) bound.push_back(x.bound_ratio);
   }
   std::fprintf(stderr,
-               "  %s: prepare %.2f ms CPU; refined %d/%d runs; lower bound / Theta* min %s, "
-               "median %s, max %s\n",
-               r.planner.c_str(), r.prepare_cpu_ms, refined, static_cast<int>(n),
+               "  %s: prepare %.2f ms CPU; refined %d/%d runs (grid path tried %d, kept %d); "
+               "lower bound / Theta* min %s, median %s, max %s\n",
+               r.planner.c_str(), r.prepare_cpu_ms, refined, static_cast<int>(n), grid_tried,
+               grid_kept,
                fmt(3, quantile(bound, 0.0)).c_str(), fmt(3, quantile(bound, 0.5)).c_str(),
                fmt(3, quantile(bound, 1.0)).c_str());
 }
@@ -283,7 +289,8 @@ Row run_ours(const BenchMap& m, const std::string& label, const PlannerOptions& 
       r.raw_m = st.raw_length_m;
       r.smooth_m = st.smoothed_length_m;
       r.reference = m.theta_m[qi] > 0.0;
-      r.refined = st.refine_rounds > 0;
+      r.refined = st.refine_rounds > 0 || st.grid_path > 0;
+      r.grid_path = st.grid_path;
       if (r.reference) {
         r.bound_ratio = st.lower_bound_m / m.theta_m[qi];
         r.ratio = st.smoothed_length_m / m.theta_m[qi];
@@ -293,9 +300,9 @@ Row run_ours(const BenchMap& m, const std::string& label, const PlannerOptions& 
       if (std::getenv("PLANNING_BENCH_QUERIES") != nullptr) {  // per-run diagnosis
         std::fprintf(stderr,
                      "  q%zu s%d: bound/theta %.3f smoothed/theta %.3f rounds %d cpu %.3f bound "
-                     "expansions %d\n",
+                     "expansions %d grid path %d\n",
                      qi, seed, r.bound_ratio, r.ratio, st.refine_rounds, r.cpu_ms,
-                     st.bound_expansions);
+                     st.bound_expansions, st.grid_path);
       }
     }
   }
