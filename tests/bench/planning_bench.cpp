@@ -77,33 +77,6 @@ struct BenchMap {
   std::vector<double> astar_m;
 };
 
-// Random solvable queries: both ends in the largest component, far apart, not in direct view.
-std::vector<Query> random_queries(const FootprintMap& map, int count, std::uint64_t seed) {
-  std::int32_t best = 0;
-  std::size_t best_size = 0;
-  for (std::int32_t c = 1; c <= map.component_count(); ++c) {
-    if (map.component_cells(c).size() > best_size) {
-      best_size = map.component_cells(c).size();
-      best = c;
-    }
-  }
-  std::vector<Query> out;
-  if (best == 0) return out;
-  const auto cells = map.component_cells(best);
-  const int w = map.geometry().width;
-  const double min_sep = 0.4 * std::max(map.geometry().width, map.geometry().height);
-  Random rng(seed);
-  for (int tries = 0; static_cast<int>(out.size()) < count && tries < 200000; ++tries) {
-    const auto a = cells[rng.below(static_cast<std::uint32_t>(cells.size()))];
-    const auto b = cells[rng.below(static_cast<std::uint32_t>(cells.size()))];
-    const GridPoint ga{(a % w) + 0.5, (a / w) + 0.5};
-    const GridPoint gb{(b % w) + 0.5, (b / w) + 0.5};
-    if (distance(ga, gb) < min_sep || map.segment_free(ga, gb)) continue;
-    out.push_back({map.to_world(ga), map.to_world(gb), "random"});
-  }
-  return out;
-}
-
 bool prepare(BenchMap& m) {
   m.map = std::make_unique<FootprintMap>(FootprintMapOptions{.footprint_radius_m = m.radius_m});
   const auto t0 = Clock::now();
@@ -117,7 +90,7 @@ bool prepare(BenchMap& m) {
                "%zu in narrow passages\n",
                m.name.c_str(), m.grid.width(), m.grid.height(), m.radius_m, ms_since(t0),
                m.map->component_count(), m.map->free_cell_count(), m.map->narrow_cells().size());
-  if (m.queries.empty()) m.queries = random_queries(*m.map, 20, 2017);
+  if (m.queries.empty()) m.queries = testing::random_far_queries(*m.map, 20, 2017);
   std::vector<Query> valid;
   for (const auto& q : m.queries) {
     if (m.map->classify(q.start) != PointValidity::kFree ||

@@ -56,10 +56,18 @@ TEST(PlannerAllocations, NoneAfterWarmUp) {
     // The length bound is rebuilt in place (sized at construction), then the queries refine
     // against it (landmark bounds, the bounded A*, refinement rounds).
     const bool prepared = planner.prepare(map);
+    int grid_kept = 0;  // refinement's grid path (LengthBound::shortest_path) taken
     for (std::size_t i = 0; i < queries.size(); ++i) {
       const auto& q = queries[i];
       ok += planner.solve(map, q.start, q.goal, i + 1, Termination::iterations(20000)) ==
             PlanStatus::kOk;
+      grid_kept += planner.stats().grid_path == 2;
+    }
+    // The detour query of the planning tests, seeds whose first path wraps the wrong way.
+    for (std::uint64_t seed = 1; seed <= 8; ++seed) {
+      ok += planner.solve(map, {0.8, 8.5}, {3.0, 2.2}, seed, Termination::iterations(20000)) ==
+            PlanStatus::kOk;
+      grid_kept += planner.stats().grid_path == 2;
     }
     // A path to the replans' goal first, so that the replans reuse it.
     ok += planner.solve(map, {1.0, 1.0}, {12.0, 1.0}, 4, Termination::iterations(20000)) ==
@@ -74,11 +82,13 @@ TEST(PlannerAllocations, NoneAfterWarmUp) {
     const auto timeout = planner.solve(map, {1.0, 1.0}, {11.5, 8.0}, 1, Termination::iterations(3));
     rt::AllocCounter::detach_current_thread();  // before any gtest macro (they allocate)
     EXPECT_TRUE(prepared);
+    // (On these queries the fixed-step RRT's paths happen to be vouched for or not improved.)
+    if (kind != PlannerKind::kRrt) EXPECT_GT(grid_kept, 0) << to_string(kind);
     EXPECT_EQ(invalid, PlanStatus::kInvalidStart);
     EXPECT_EQ(timeout, PlanStatus::kTimeout);
     const auto allocations = counter.allocations();
     EXPECT_EQ(allocations, 0u) << to_string(kind);
-    EXPECT_EQ(ok, static_cast<int>(queries.size()) + 3) << to_string(kind);
+    EXPECT_EQ(ok, static_cast<int>(queries.size()) + 8 + 3) << to_string(kind);
   }
 }
 

@@ -4,7 +4,9 @@
 // independent of the planners' own collision checker (dense sampling of each segment plus a
 // brute-force footprint test per cell, straight from the occupancy values).
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
 #include <set>
 #include <string>
@@ -14,6 +16,7 @@
 #include "core/common/pose2d.h"
 #include "core/planning/footprint_map.h"
 #include "core/planning/movingai_map.h"
+#include "core/planning/random.h"
 #include "drivers/sim/world.h"
 #include "drivers/sim/world_truth.h"
 #include "maps/grid/occupancy_grid.h"
@@ -157,5 +160,34 @@ class PathValidator {
   int r_;
   std::set<std::pair<int, int>> ok_;
 };
+
+// Random solvable queries (the bench's MovingAI queries): both ends at cell centres of the
+// largest component, at least 0.4 of the map's larger side apart, not in direct view.
+inline std::vector<Query> random_far_queries(const FootprintMap& map, int count,
+                                             std::uint64_t seed) {
+  std::int32_t best = 0;
+  std::size_t best_size = 0;
+  for (std::int32_t c = 1; c <= map.component_count(); ++c) {
+    if (map.component_cells(c).size() > best_size) {
+      best_size = map.component_cells(c).size();
+      best = c;
+    }
+  }
+  std::vector<Query> out;
+  if (best == 0) return out;
+  const auto cells = map.component_cells(best);
+  const int w = map.geometry().width;
+  const double min_sep = 0.4 * std::max(map.geometry().width, map.geometry().height);
+  Random rng(seed);
+  for (int tries = 0; static_cast<int>(out.size()) < count && tries < 200000; ++tries) {
+    const auto a = cells[rng.below(static_cast<std::uint32_t>(cells.size()))];
+    const auto b = cells[rng.below(static_cast<std::uint32_t>(cells.size()))];
+    const GridPoint ga{(a % w) + 0.5, (a / w) + 0.5};
+    const GridPoint gb{(b % w) + 0.5, (b / w) + 0.5};
+    if (distance(ga, gb) < min_sep || map.segment_free(ga, gb)) continue;
+    out.push_back({map.to_world(ga), map.to_world(gb), "random"});
+  }
+  return out;
+}
 
 }  // namespace incline::core::planning::testing

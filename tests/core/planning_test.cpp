@@ -1232,11 +1232,162 @@ TEST(Planner, SameGoalReplansRefineOnlyWhenAskedTo) {
     ASSERT_EQ(plain.replan(map, s, g, {}, seed + 50, term), PlanStatus::kOk);
     ASSERT_EQ(refining.replan(map, s, g, {}, seed + 50, term), PlanStatus::kOk);
     EXPECT_EQ(plain.stats().refine_rounds, 0) << seed;
+    EXPECT_EQ(plain.stats().grid_path, 0) << seed;
     EXPECT_LE(refining.stats().refine_rounds, 1) << seed;
-    refined += refining.stats().refine_rounds;
+    // Refinement: the grid path first, a round only when that leaves the path unvouched.
+    refined += refining.stats().refine_rounds + (refining.stats().grid_path > 0 ? 1 : 0);
     EXPECT_LE(refining.stats().smoothed_length_m, plain.stats().smoothed_length_m + 1e-9) << seed;
   }
   EXPECT_GT(refined, 0);  // the detours happen, and the option acts on them
+}
+
+TEST(LengthBound, ShortestPathResumesTheTightenedSearchAndIsFreeOnTheMap) {
+  // The grid path of LengthBound::shortest_path: every segment free on the map, its length
+  // the grid distance (>= the bound it leaves, within the 16-move stretch of Theta*), the same
+  // whether it resumes a tighten() of the same ends or searches afresh.
+  std::string err;
+  struct Case {
+    maps::OccupancyGrid grid;
+    double radius_m;
+  };
+  std::vector<Case> cases;
+  cases.push_back({testing::cafe_traversable(&err), 0.32});
+  ASSERT_GT(cases[0].grid.width(), 0) << err;
+  for (const char* name : {"room-64-64-8.map", "random-64-64-10.map"}) {
+    auto g = load_movingai_map(testing::movingai_path(name), 0.05);
+    ASSERT_TRUE(static_cast<bool>(g)) << name;
+    cases.push_back({std::move(*g), 0.0});
+  }
+  std::vector<GridPoint> resumed(20000);
+  std::vector<GridPoint> fresh(20000);
+  for (const auto& c : cases) {
+    const FootprintMap map = make_map(c.grid, c.radius_m);
+    LengthBound bound(LengthBoundOptions{}, c.grid.geometry());
+    ASSERT_TRUE(bound.build(map));
+    std::int32_t best = 1;
+    for (std::int32_t l = 1; l <= map.component_count(); ++l) {
+      if (map.component_cells(l).size() > map.component_cells(best).size()) best = l;
+    }
+    const auto comp = map.component_cells(best);
+    Random rng(11);
+    const int w = c.grid.width();
+    for (int i = 0; i < 25; ++i) {
+      const auto ca = comp[rng.below(static_cast<std::uint32_t>(comp.size()))];
+      const auto cb = comp[rng.below(static_cast<std::uint32_t>(comp.size()))];
+      const GridPoint a{(ca % w) + rng.uniform01(), (ca / w) + rng.uniform01()};
+      const GridPoint b{(cb % w) + rng.uniform01(), (cb / w) + rng.uniform01()};
+      const double theta =
+          grid_search(map, map.to_world(a), map.to_world(b), GridSearchKind::kThetaStar).length_m /
+          map.resolution_m();
+      // Stopped early (a bound just above the straight line), then resumed to the goal.
+      (void)bound.tighten(a, b, distance(a, b) + 1.0);
+      const int n1 = bound.shortest_path(a, b, resumed.data(), static_cast<int>(resumed.size()));
+      const double after = bound.search_bound();
+      // A search between other ends in between: the next one starts afresh.
+      (void)bound.tighten(b, a, 1e30);
+      const int n2 = bound.shortest_path(a, b, fresh.data(), static_cast<int>(fresh.size()));
+      ASSERT_GE(n1, 2) << i;
+      ASSERT_EQ(n1, n2) << i;
+      for (int k = 0; k < n1; ++k) {
+        EXPECT_EQ(resumed[static_cast<std::size_t>(k)], fresh[static_cast<std::size_t>(k)]) << i;
+      }
+      EXPECT_EQ(resumed[0], a);
+      EXPECT_EQ(resumed[static_cast<std::size_t>(n1 - 1)], b);
+      for (int k = 1; k < n1; ++k) {
+        EXPECT_TRUE(map.segment_free(resumed[static_cast<std::size_t>(k - 1)],
+                                     resumed[static_cast<std::size_t>(k)]))
+            << i << " segment " << k;
+      }
+      const double len = polyline_length({resumed.data(), static_cast<std::size_t>(n1)});
+      EXPECT_LE(after, theta + 1e-6) << i;
+      EXPECT_GE(len, after) << i;
+      // Near the any-angle optimum, not within kGridStretch everywhere: next to obstacles the
+      // grid steps around (measured up to 1.09 with the ends' offsets on these maps).
+      EXPECT_LE(len, 1.10 * theta + 2.0) << i;
+      // Too small a buffer: no path rather than a cut one.
+      EXPECT_EQ(bound.shortest_path(a, b, fresh.data(), n1 - 1), 0) << i;
+    }
+  }
+}
+
+TEST(Planner, EveryMovingAiQueryWithinTenPercentOfThetaStar) {
+  // The bench's random far-apart queries on the two maps whose first paths take the wrong
+  // side of obstacles: with the defaults every run is within 1.10 of Theta*; with refinement
+  // rounds alone (no grid path) some stay above, as the bench showed (1.575 and 1.744). Same
+  // seed, same path.
+  for (const char* name : {"random-64-64-10.map", "room-64-64-8.map"}) {
+    auto g = load_movingai_map(testing::movingai_path(name), 0.05);
+    ASSERT_TRUE(static_cast<bool>(g)) << name;
+    const FootprintMap map = make_map(*g, 0.0);
+    const auto queries = testing::random_far_queries(map, 20, 2017);
+    ASSERT_EQ(queries.size(), 20u);
+    GlobalPlanner planner(PlannerOptions{}, g->geometry());
+    PlannerOptions rounds_only;
+    rounds_only.refine_grid_path = false;
+    GlobalPlanner rounds(rounds_only, g->geometry());
+    ASSERT_TRUE(planner.prepare(map));
+    ASSERT_TRUE(rounds.prepare(map));
+    testing::PathValidator validator(*g, 0.0);
+    const Termination term = Termination::iterations(200000);
+    int above_rounds = 0;
+    int grid_kept = 0;
+    double worst = 0.0;
+    for (const auto& q : queries) {
+      const double theta = grid_search(map, q.start, q.goal, GridSearchKind::kThetaStar).length_m;
+      for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+        ASSERT_EQ(planner.solve(map, q.start, q.goal, seed, term), PlanStatus::kOk);
+        const double len = planner.stats().smoothed_length_m;
+        worst = std::max(worst, len / theta);
+        EXPECT_LE(len, 1.10 * theta) << name << " seed " << seed;
+        EXPECT_EQ(validator.check(map, planner.path(), q.start, q.goal), "");
+        grid_kept += planner.stats().grid_path == 2;
+        if (seed == 1) {
+          const std::vector<Point2D> first(planner.path().begin(), planner.path().end());
+          ASSERT_EQ(planner.solve(map, q.start, q.goal, seed, term), PlanStatus::kOk);
+          ASSERT_EQ(planner.path().size(), first.size());
+          for (std::size_t k = 0; k < first.size(); ++k) {
+            EXPECT_EQ(planner.path()[k], first[k]);
+          }
+        }
+        ASSERT_EQ(rounds.solve(map, q.start, q.goal, seed, term), PlanStatus::kOk);
+        EXPECT_EQ(rounds.stats().grid_path, 0);
+        above_rounds += rounds.stats().smoothed_length_m > 1.10 * theta;
+      }
+    }
+    EXPECT_GT(grid_kept, 0) << name;
+    EXPECT_GT(above_rounds, 0) << name << ": rounds alone no longer miss; worst " << worst;
+  }
+}
+
+TEST(Planner, GridPathBlockedByAnOverlayLeavesItToTheRounds) {
+  // A wall with a gap at each end; the bottom way is the short one. An overlay closes the
+  // bottom gap: the bound (from the static map) cannot vouch for the only path left, the
+  // grid path goes through the closed gap and is refused, and the rounds run instead.
+  auto grid = free_grid(40, 40);
+  for (int y = 3; y <= 36; ++y) grid.set(20, y, maps::cell::kOccupied);
+  FootprintMap map = make_map(grid, 0.0);
+  GlobalPlanner planner(PlannerOptions{}, grid.geometry());
+  ASSERT_TRUE(planner.prepare(map));
+  const Point2D s{5.5 * 0.05, 10.5 * 0.05};
+  const Point2D g{35.5 * 0.05, 10.5 * 0.05};
+  const Termination term = Termination::iterations(100000);
+  testing::PathValidator validator(grid, 0.0);
+  const double bottom = grid_search(map, s, g, GridSearchKind::kThetaStar).length_m;
+  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+    ASSERT_EQ(planner.solve(map, s, g, seed, term), PlanStatus::kOk);
+    EXPECT_LE(planner.stats().smoothed_length_m, 1.10 * bottom) << seed;
+    EXPECT_NE(planner.stats().grid_path, 1) << seed;  // not tried, or kept
+  }
+  const std::vector<Point2D> gap{{1.025, 0.025}, {1.025, 0.075}, {1.025, 0.125}};
+  map.set_overlay(gap);
+  ASSERT_GT(grid_search(map, s, g, GridSearchKind::kThetaStar).length_m, 1.5 * bottom);
+  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+    ASSERT_EQ(planner.solve(map, s, g, seed, term), PlanStatus::kOk);
+    EXPECT_EQ(planner.stats().grid_path, 1) << seed;
+    EXPECT_EQ(planner.stats().refine_rounds, PlannerOptions{}.refine_rounds) << seed;
+    EXPECT_EQ(validator.check(map, planner.path(), s, g), "") << seed;
+    EXPECT_GT(planner.stats().smoothed_length_m, 1.4 * bottom) << seed;  // over the top
+  }
 }
 
 }  // namespace
