@@ -83,7 +83,9 @@ TEST(PlannerAllocations, NoneAfterWarmUp) {
     rt::AllocCounter::detach_current_thread();  // before any gtest macro (they allocate)
     EXPECT_TRUE(prepared);
     // (On these queries the fixed-step RRT's paths happen to be vouched for or not improved.)
-    if (kind != PlannerKind::kRrt) EXPECT_GT(grid_kept, 0) << to_string(kind);
+    if (kind != PlannerKind::kRrt) {
+      EXPECT_GT(grid_kept, 0) << to_string(kind);
+    }
     EXPECT_EQ(invalid, PlanStatus::kInvalidStart);
     EXPECT_EQ(timeout, PlanStatus::kTimeout);
     const auto allocations = counter.allocations();
