@@ -31,6 +31,7 @@
 #include "core/planning/footprint_map.h"
 #include "core/planning/global_planner.h"
 #include "core/planning/grid_search.h"
+#include "core/planning/length_bound.h"
 #include "core/planning/movingai_map.h"
 #include "core/planning/random.h"
 #include "maps/grid/map_io.h"
@@ -563,6 +564,43 @@ void variants(const BenchMap& m, int runs, double budget_ms) {
 
 // seed_after: PlannerOptions::replan_seed_after_iterations (0: the old path's chains seed the
 // trees at once; the default: after that many iterations from scratch).
+// The cost of the bound test alone (GlobalPlanner's refinement test), per query: the landmark
+// bound, and the bounded A* (LengthBound::tighten) asked to vouch for a path of 1.0 times
+// Theta* at the default 1.10 target, repeated (CPU time per call, expansions).
+void bound_costs(const BenchMap& m) {
+  std::printf("\n### Bound test on %s (per call, CPU)\n\n", m.name.c_str());
+  std::printf(
+      "| query | Theta* m | landmark bound / Theta* | tightened / Theta* | expansions | landmark "
+      "bound us | tighten us |\n|---|---|---|---|---|---|---|\n");
+  LengthBound bound(PlannerOptions{}.length_bound, m.grid.geometry());
+  if (!bound.build(*m.map)) return;
+  const double ratio = PlannerOptions{}.refine_target_ratio;
+  const double res = m.grid.resolution();
+  double total_us = 0.0;
+  for (std::size_t qi = 0; qi < m.queries.size(); ++qi) {
+    const GridPoint a = m.map->to_grid(m.queries[qi].start);
+    const GridPoint b = m.map->to_grid(m.queries[qi].goal);
+    const double theta = m.theta_m[qi] / res;
+    if (theta <= 0.0 || m.map->segment_free(a, b)) continue;
+    constexpr int kReps = 2000;
+    double sink = 0.0;
+    double c0 = thread_cpu_ms();
+    for (int k = 0; k < kReps; ++k) sink += bound.lower_bound(a, b);
+    const double lb_us = (thread_cpu_ms() - c0) * 1000.0 / kReps;
+    const double lb = bound.lower_bound(a, b);
+    c0 = thread_cpu_ms();
+    double t = 0.0;
+    for (int k = 0; k < kReps; ++k) t = bound.tighten(a, b, theta / ratio);
+    const double t_us = (thread_cpu_ms() - c0) * 1000.0 / kReps;
+    total_us += lb * ratio < theta ? t_us : lb_us;
+    std::printf("| q%zu %s | %.2f | %.3f | %.3f | %d | %.3f | %.2f |%s\n", qi,
+                m.queries[qi].label.c_str(), theta * res, lb / theta, t / theta,
+                lb * ratio < theta ? bound.expansions() : 0, lb_us,
+                lb * ratio < theta ? t_us : 0.0, sink < 0.0 ? " " : "");
+  }
+  std::printf("\nsum over the queries: %.2f us\n", total_us);
+}
+
 void replanning(BenchMap& m, int runs, double budget_ms, bool reuse,
                 int seed_after = PlannerOptions{}.replan_seed_after_iterations) {
   // For each query: plan, then a 0.5 m box appears on the path halfway along it (as the local
@@ -661,6 +699,7 @@ int main(int argc, char** argv) {
   double budget_ms = 50.0;
   bool quick = false;
   bool want_variants = false;
+  bool want_bound = false;  // --bound: the bound test's cost per query
   bool vss_only = false;
   double refine_target = PlannerOptions{}.refine_target_ratio;
   bool want_replanning = false;
@@ -697,6 +736,8 @@ int main(int argc, char** argv) {
       quick = true;
     } else if (a == "--replanning") {
       want_replanning = true;
+    } else if (a == "--bound") {
+      want_bound = true;
     } else if (a == "--variants") {
       want_variants = true;
     } else if (a == "--vss-only") {
@@ -708,7 +749,7 @@ int main(int argc, char** argv) {
     } else {
       std::fprintf(stderr,
                    "usage: planning_bench [--map MAP.yaml [--radius M]]... [--runs N] "
-                   "[--budget-ms MS] [--quick] [--only SUBSTRING] [--variants] [--replanning] "
+                   "[--budget-ms MS] [--quick] [--only SUBSTRING] [--variants] [--replanning] [--bound] "
                    "[--vss-only] [--refine-target RATIO]\n");
       return 2;
     }
@@ -771,6 +812,10 @@ int main(int argc, char** argv) {
     replanning(all.front(), runs, budget_ms, false);
     replanning(all.front(), runs, budget_ms, true, 0);
     replanning(all.front(), runs, budget_ms, true);
+    return 0;
+  }
+  if (want_bound) {
+    for (const auto& m : all) bound_costs(m);
     return 0;
   }
   if (want_variants) {
