@@ -3,6 +3,7 @@
 incline_library(NAME incline_core_planning
                 SOURCES footprint_map.cpp nearest_index.cpp path_smoother.cpp global_planner.cpp
                         grid_search.cpp movingai_map.cpp length_bound.cpp
+                        crossing_bound.cpp
                 LIBS incline_core_common incline_maps_grid incline_maps_distance)
 incline_app_link(incline_core_planning)
 

@@ -1,5 +1,7 @@
 #include "core/planning/global_planner.h"
 
+#include "core/planning/crossing_bound.h"
+
 #include <algorithm>
 #include <cmath>
 #include <utility>
@@ -520,10 +522,16 @@ PlanStatus GlobalPlanner::solve(const FootprintMap& map, const core::Point2D& st
     const int rounds = reuse >= 2 ? options_.replan_refine_rounds : options_.refine_rounds;
     const bool bounded = bound_.matches(map);
     double lower = bounded ? bound_.lower_bound(s, g) : straight;
+    if (ratio > 0.0 && rounds > 0 && best > ratio * lower) {
+      // Round the obstacle on the straight line (exact, a few short walks on this map).
+      lower = std::max(lower, crossing_bound(map, s, g, best / ratio));
+      ++stats_.bound_tests;
+    }
     if (bounded && ratio > 0.0 && rounds > 0 && best > ratio * lower) {
-      // The landmarks cannot vouch for this path: search for a tighter bound, only as far as
-      // needed to vouch for it (bounded), before paying for refinement searches.
-      lower = bound_.tighten(s, g, best / ratio);
+      // Neither can vouch for this path: search for a tighter bound, only as far as needed
+      // to vouch for it (bounded), before paying for refinement.
+      lower = std::max(lower, bound_.tighten(s, g, best / ratio));
+      ++stats_.bound_tests;
       // Still not vouched for: the grid's shortest path (the same A*, resumed to the goal)
       // shows the optimum's side of every obstacle, where RRT rounds may keep missing it.
       PlanStatus why = PlanStatus::kTimeout;

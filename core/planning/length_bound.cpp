@@ -1,8 +1,13 @@
 #include "core/planning/length_bound.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <limits>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 namespace incline::core::planning {
 namespace {
@@ -49,63 +54,58 @@ LengthBound::LengthBound(const LengthBoundOptions& options, const maps::GridGeom
     : options_(options), geometry_(geometry) {
   options_.landmarks = std::clamp(options_.landmarks, 0, kMaxLandmarks);
   const std::size_t cells = geometry.size();
-  dist_.assign(cells * static_cast<std::size_t>(options_.landmarks), kUnreached);
+  stride_ = (options_.landmarks + 3) / 4 * 4;
+  dist_.assign(cells * static_cast<std::size_t>(stride_), kUnreached);
   landmark_cells_.assign(static_cast<std::size_t>(options_.landmarks), -1);
   nearest_.assign(cells, kInf);
   row_.assign(cells, kInf);
   label_.assign(cells, 0);
   label_size_.assign(cells + 1, 0);
-  heap_.assign(cells, 0);
+  heap_.assign(cells, HeapEntry{0.0f, 0});
   heap_pos_.assign(cells, -1);
   free_.assign(cells, 0);
-  g_.assign(cells, kInf);
-  f_.assign(cells, kInf);
-  stamp_.assign(cells, 0);
+  nodes_.assign(cells, SearchNode{});
   moves_.assign(cells, 0);
-  came_from_.assign(cells, -1);
 }
 
-void LengthBound::heap_push(std::int32_t cell, const float* row) noexcept {
+void LengthBound::heap_push(std::int32_t cell, float key) noexcept {
   auto i = heap_pos_[static_cast<std::size_t>(cell)];
-  if (i < 0) {
-    i = heap_size_++;
-    heap_[static_cast<std::size_t>(i)] = cell;
-  }
+  if (i < 0) i = heap_size_++;
   while (i > 0) {  // sift up
     const int parent = (i - 1) / 2;
-    const std::int32_t pc = heap_[static_cast<std::size_t>(parent)];
-    if (!(row[cell] < row[pc])) break;
-    heap_[static_cast<std::size_t>(i)] = pc;
-    heap_pos_[static_cast<std::size_t>(pc)] = i;
+    const HeapEntry pe = heap_[static_cast<std::size_t>(parent)];
+    if (!(key < pe.key)) break;
+    heap_[static_cast<std::size_t>(i)] = pe;
+    heap_pos_[static_cast<std::size_t>(pe.cell)] = i;
     i = parent;
   }
-  heap_[static_cast<std::size_t>(i)] = cell;
+  heap_[static_cast<std::size_t>(i)] = {key, cell};
   heap_pos_[static_cast<std::size_t>(cell)] = i;
 }
 
-std::int32_t LengthBound::heap_pop(const float* row) noexcept {
-  const std::int32_t top = heap_[0];
+std::int32_t LengthBound::heap_pop() noexcept {
+  const std::int32_t top = heap_[0].cell;
   heap_pos_[static_cast<std::size_t>(top)] = -1;
   --heap_size_;
   if (heap_size_ == 0) return top;
-  const std::int32_t last = heap_[static_cast<std::size_t>(heap_size_)];
+  const HeapEntry last = heap_[static_cast<std::size_t>(heap_size_)];
   int i = 0;
   while (true) {  // sift down
     const int l = 2 * i + 1;
     if (l >= heap_size_) break;
     int c = l;
     if (l + 1 < heap_size_ &&
-        row[heap_[static_cast<std::size_t>(l + 1)]] < row[heap_[static_cast<std::size_t>(l)]]) {
+        heap_[static_cast<std::size_t>(l + 1)].key < heap_[static_cast<std::size_t>(l)].key) {
       c = l + 1;
     }
-    const std::int32_t cc = heap_[static_cast<std::size_t>(c)];
-    if (!(row[cc] < row[last])) break;
-    heap_[static_cast<std::size_t>(i)] = cc;
-    heap_pos_[static_cast<std::size_t>(cc)] = i;
+    const HeapEntry ce = heap_[static_cast<std::size_t>(c)];
+    if (!(ce.key < last.key)) break;
+    heap_[static_cast<std::size_t>(i)] = ce;
+    heap_pos_[static_cast<std::size_t>(ce.cell)] = i;
     i = c;
   }
   heap_[static_cast<std::size_t>(i)] = last;
-  heap_pos_[static_cast<std::size_t>(last)] = i;
+  heap_pos_[static_cast<std::size_t>(last.cell)] = i;
   return top;
 }
 
@@ -115,9 +115,9 @@ void LengthBound::dijkstra(std::int32_t source, float* row) noexcept {
   clear_heap();
   search_active_ = false;
   row[source] = 0.0f;
-  heap_push(source, row);
+  heap_push(source, 0.0f);
   while (heap_size_ > 0) {
-    const std::int32_t c = heap_pop(row);
+    const std::int32_t c = heap_pop();
     const int cx = c % w;
     const int cy = c / w;
     const float dc = row[c];
@@ -131,7 +131,7 @@ void LengthBound::dijkstra(std::int32_t source, float* row) noexcept {
       const float nd = dc + m.cost;
       if (nd < row[ni]) {
         row[ni] = nd;
-        heap_push(ni, row);
+        heap_push(ni, nd);
       }
     }
   }
@@ -176,10 +176,10 @@ bool LengthBound::build(const FootprintMap& map) noexcept {
     std::int32_t size = 0;
     int head = 0;
     int tail = 0;
-    heap_[static_cast<std::size_t>(tail++)] = c0;  // the heap's storage serves as the queue
+    heap_[static_cast<std::size_t>(tail++)].cell = c0;  // the heap's storage serves as the queue
     label_[static_cast<std::size_t>(c0)] = labels;
     while (head < tail) {
-      const std::int32_t c = heap_[static_cast<std::size_t>(head++)];
+      const std::int32_t c = heap_[static_cast<std::size_t>(head++)].cell;
       ++size;
       const int cx = c % w;
       const int cy = c / w;
@@ -192,7 +192,7 @@ bool LengthBound::build(const FootprintMap& map) noexcept {
         const std::int32_t ni = ny * w + nx;
         if (label_[static_cast<std::size_t>(ni)] != 0) continue;
         label_[static_cast<std::size_t>(ni)] = labels;
-        heap_[static_cast<std::size_t>(tail++)] = ni;
+        heap_[static_cast<std::size_t>(tail++)].cell = ni;
       }
     }
     label_size_[static_cast<std::size_t>(labels)] = size;
@@ -246,7 +246,7 @@ bool LengthBound::build(const FootprintMap& map) noexcept {
     }
     float* row = row_.data();
     dijkstra(landmark_cells_[static_cast<std::size_t>(k)], row);
-    const auto kk = static_cast<std::size_t>(options_.landmarks);
+    const auto kk = static_cast<std::size_t>(stride_);
     for (std::int32_t c = 0; c < cells; ++c) {
       const auto cu = static_cast<std::size_t>(c);
       nearest_[cu] = std::min(nearest_[cu], row[c]);
@@ -276,7 +276,7 @@ double LengthBound::lower_bound(const GridPoint& a, const GridPoint& b) const no
   const std::size_t ib =
       static_cast<std::size_t>(by) * static_cast<std::size_t>(w) + static_cast<std::size_t>(bx);
   double grid = 0.0;
-  const auto kk = static_cast<std::size_t>(options_.landmarks);
+  const auto kk = static_cast<std::size_t>(stride_);
   for (int k = 0; k < landmark_count_; ++k) {
     const float da = dist_[ia * kk + static_cast<std::size_t>(k)];
     const float db = dist_[ib * kk + static_cast<std::size_t>(k)];
@@ -289,17 +289,29 @@ double LengthBound::lower_bound(const GridPoint& a, const GridPoint& b) const no
 }
 
 float LengthBound::heuristic(std::int32_t c, const float* to_goal) const noexcept {
-  // Over all landmarks: one that reaches neither the cell nor the goal adds |U - U| = 0.
+  // Over all landmarks: one that reaches neither the cell nor the goal adds |U - U| = 0, and
+  // so does the padding up to stride_.
+  const float* dc = dist_.data() + static_cast<std::size_t>(c) * static_cast<std::size_t>(stride_);
+#if defined(__SSE2__)
+  const __m128 sign = _mm_set1_ps(-0.0f);
+  __m128 h = _mm_setzero_ps();
+  for (int k = 0; k < stride_; k += 4) {
+    const __m128 d = _mm_sub_ps(_mm_loadu_ps(dc + k), _mm_load_ps(to_goal + k));
+    h = _mm_max_ps(h, _mm_andnot_ps(sign, d));
+  }
+  h = _mm_max_ps(h, _mm_movehl_ps(h, h));
+  h = _mm_max_ss(h, _mm_shuffle_ps(h, h, 1));
+  return _mm_cvtss_f32(h);
+#else
   float h = 0.0f;
-  const auto kk = static_cast<std::size_t>(options_.landmarks);
-  const float* dc = dist_.data() + static_cast<std::size_t>(c) * kk;
-  for (int k = 0; k < landmark_count_; ++k) h = std::max(h, std::fabs(dc[k] - to_goal[k]));
+  for (int k = 0; k < stride_; ++k) h = std::max(h, std::fabs(dc[k] - to_goal[k]));
   return h;
+#endif
 }
 
 void LengthBound::clear_heap() noexcept {
   for (int i = 0; i < heap_size_; ++i) {
-    heap_pos_[static_cast<std::size_t>(heap_[static_cast<std::size_t>(i)])] = -1;
+    heap_pos_[static_cast<std::size_t>(heap_[static_cast<std::size_t>(i)].cell)] = -1;
   }
   heap_size_ = 0;
 }
@@ -318,8 +330,8 @@ bool LengthBound::begin_search(const GridPoint& a, const GridPoint& b) noexcept 
   if (!free_cell(ax, ay) || !free_cell(bx, by)) return false;
   const std::int32_t start = ay * w + ax;
   const std::int32_t goal = by * w + bx;
-  const auto kk = static_cast<std::size_t>(options_.landmarks);
-  for (int k = 0; k < landmark_count_; ++k) {
+  const auto kk = static_cast<std::size_t>(stride_);
+  for (int k = 0; k < stride_; ++k) {
     const float dg = dist_[static_cast<std::size_t>(goal) * kk + static_cast<std::size_t>(k)];
     const float ds = dist_[static_cast<std::size_t>(start) * kk + static_cast<std::size_t>(k)];
     // A landmark reaching one end only: different components, no path, nothing to tighten
@@ -331,17 +343,17 @@ bool LengthBound::begin_search(const GridPoint& a, const GridPoint& b) noexcept 
   search_goal_ = goal;
   search_offsets_ = centre_offset(a) + centre_offset(b) + kSlackCells;
   if (++search_id_ == 0) {  // wrapped: clear the stamps once
-    std::fill(stamp_.begin(), stamp_.end(), 0u);
+    for (auto& n : nodes_) n.stamp = 0;
     search_id_ = 1;
   }
   const auto su = static_cast<std::size_t>(start);
   const double du = ax - bx;
   const double dv = ay - by;
-  g_[su] = 0.0f;
-  f_[su] = std::max(heuristic(start, to_goal_), static_cast<float>(std::sqrt(du * du + dv * dv)));
-  stamp_[su] = search_id_;
-  came_from_[su] = -1;
-  heap_push(start, f_.data());
+  nodes_[su].g = 0.0f;
+  nodes_[su].f = std::max(heuristic(start, to_goal_), static_cast<float>(std::sqrt(du * du + dv * dv)));
+  nodes_[su].stamp = search_id_;
+  nodes_[su].came_from = -1;
+  heap_push(start, nodes_[su].f);
   search_active_ = true;
   return true;
 }
@@ -353,48 +365,53 @@ void LengthBound::run_search(double enough, int max_expansions) noexcept {
   // The heuristic: the larger of the landmarks' bound and the straight line between centres
   // (each move costs its Euclidean length), both consistent, so f never decreases along the
   // expansion order and the f about to be expanded is a lower bound on the grid distance.
-  const auto h = [&](std::int32_t c) {
-    const double du = (c % w) - bx;
-    const double dv = (c / w) - by;
-    return std::max(heuristic(c, to_goal_), static_cast<float>(std::sqrt(du * du + dv * dv)));
+  const auto h = [&](std::int32_t c, int cx, int cy) {
+    const float hl = heuristic(c, to_goal_);
+    const auto du = static_cast<float>(cx - bx);
+    const auto dv = static_cast<float>(cy - by);
+    const float d2 = du * du + dv * dv;
+    return hl * hl >= d2 ? hl : std::sqrt(d2);  // the root only when the line is the larger
   };
+  std::int32_t offset[16];  // each move's step in the row-major cell index
+  for (int i = 0; i < 16; ++i) offset[i] = kMoves[i].dy * w + kMoves[i].dx;
   const std::uint32_t id = search_id_;
   while (heap_size_ > 0) {
     // Peek, so that a search stopped here resumes with this cell still open.
-    const std::int32_t c = heap_[0];
+    const std::int32_t c = heap_[0].cell;
     const auto cu = static_cast<std::size_t>(c);
     search_bound_ =
-        std::max(search_bound_, static_cast<double>(f_[cu]) / kGridStretch - search_offsets_);
+        std::max(search_bound_, static_cast<double>(nodes_[cu].f) / kGridStretch - search_offsets_);
     if (c == search_goal_) {
       search_reached_ = true;
       break;
     }
     if (search_bound_ >= enough || expansions_ >= max_expansions) break;
-    (void)heap_pop(f_.data());
+    (void)heap_pop();
     ++expansions_;
     const int cx = c % w;
     const int cy = c / w;
-    const unsigned mask = moves_[cu];
-    for (int i = 0; i < 16; ++i) {
-      if ((mask & (1u << i)) == 0) continue;
+    const float gc = nodes_[cu].g;
+    // The allowed moves only (set bits of the mask, lowest first: the same order as before).
+    for (unsigned mask = moves_[cu]; mask != 0; mask &= mask - 1) {
+      const int i = std::countr_zero(mask);
       const Move& m = kMoves[i];
-      const std::int32_t ni = (cy + m.dy) * w + cx + m.dx;
+      const std::int32_t ni = c + offset[i];
       const auto nu = static_cast<std::size_t>(ni);
       // No closed set: with a consistent heuristic an expanded cell's g is final, so the
       // test below skips it.
-      const float ng = g_[cu] + m.cost;
+      const float ng = gc + m.cost;
       float hn = 0.0f;
-      if (stamp_[nu] == id) {
-        if (!(ng < g_[nu])) continue;
-        hn = f_[nu] - g_[nu];  // seen before: its heuristic is already in f
+      if (nodes_[nu].stamp == id) {
+        if (!(ng < nodes_[nu].g)) continue;
+        hn = nodes_[nu].f - nodes_[nu].g;  // seen before: its heuristic is already in f
       } else {
-        hn = h(ni);
+        hn = h(ni, cx + m.dx, cy + m.dy);
       }
-      g_[nu] = ng;
-      f_[nu] = ng + hn;
-      stamp_[nu] = id;
-      came_from_[nu] = c;
-      heap_push(ni, f_.data());
+      nodes_[nu].g = ng;
+      nodes_[nu].f = ng + hn;
+      nodes_[nu].stamp = id;
+      nodes_[nu].came_from = c;
+      heap_push(ni, ng + hn);
     }
   }
 }
@@ -434,8 +451,8 @@ int LengthBound::shortest_path(const GridPoint& a, const GridPoint& b, GridPoint
   // from the move out of it (collinear moves are one straight segment over the same cells).
   const auto turns = [&](auto&& emit) {
     std::int32_t next = -1;
-    for (std::int32_t c = search_goal_; c >= 0; c = came_from_[static_cast<std::size_t>(c)]) {
-      const std::int32_t prev = c == search_start_ ? -1 : came_from_[static_cast<std::size_t>(c)];
+    for (std::int32_t c = search_goal_; c >= 0; c = nodes_[static_cast<std::size_t>(c)].came_from) {
+      const std::int32_t prev = c == search_start_ ? -1 : nodes_[static_cast<std::size_t>(c)].came_from;
       const bool keep = next < 0 || prev < 0 || (c - prev) != (next - c);
       if (keep) emit(c);
       next = c;

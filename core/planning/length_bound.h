@@ -115,30 +115,45 @@ class LengthBound {
   void run_search(double enough, int max_expansions) noexcept;
   /// Empties the heap (heap_pos_ marks membership).
   void clear_heap() noexcept;
-  /// Inserts `cell`, or moves it up after its distance row[cell] decreased.
-  void heap_push(std::int32_t cell, const float* row) noexcept;
-  std::int32_t heap_pop(const float* row) noexcept;
+  /// Inserts `cell` with `key`, or moves it up after its key decreased to `key`.
+  void heap_push(std::int32_t cell, float key) noexcept;
+  std::int32_t heap_pop() noexcept;
 
   LengthBoundOptions options_;
   maps::GridGeometry geometry_;
   std::uint64_t built_revision_ = 0;
   int landmark_count_ = 0;
-  std::vector<float> dist_;  // cell c's distances to the K landmarks: [c * K, (c + 1) * K)
+  /// Floats per cell in dist_: K rounded up to 4, so that the heuristic takes 4 at a time
+  /// (the padding holds kUnreached for every cell and adds |U - U| = 0).
+  int stride_ = 0;
+  std::vector<float> dist_;  // cell c's distances to the K landmarks: [c * stride_, ... + K)
   std::vector<float> row_;   // one landmark's distances (build()'s work row)
   std::vector<std::int32_t> landmark_cells_;
   std::vector<float> nearest_;            // per cell: distance to the nearest landmark so far
   std::vector<std::int32_t> label_;       // per cell: static component (flood fill), 0 blocked
   std::vector<std::int32_t> label_size_;  // per label: cells
-  std::vector<std::int32_t> heap_;        // binary min-heap of cells on their distance
+  // Binary min-heap of cells; the key sits next to the cell, so sifting compares adjacent
+  // entries instead of loading each cell's key from a per-cell array (half of tighten()'s
+  // time went to those loads: docs/benchmarks.md).
+  struct HeapEntry {
+    float key;
+    std::int32_t cell;
+  };
+  std::vector<HeapEntry> heap_;
   std::vector<std::int32_t> heap_pos_;    // per cell: position in heap_, -1 when absent
   int heap_size_ = 0;
   // The static free cells build() saw (tighten() runs without the map), and tighten()'s search.
   std::vector<std::uint8_t> free_;
-  std::vector<float> g_;              // per cell: cost from the start cell (valid when stamped)
-  std::vector<float> f_;              // per cell: g + h, the heap's key
-  std::vector<std::uint32_t> stamp_;  // per cell: search id that set g_ (no clearing per query)
+  // tighten()'s per-cell state, together in one 16-byte record: a cell seen for the first
+  // time costs one cache line rather than one per array.
+  struct SearchNode {
+    float g = 0.0f;               // cost from the start cell (valid when stamped)
+    float f = 0.0f;               // g + h, the heap's key
+    std::uint32_t stamp = 0;      // search id that set g (no clearing per query)
+    std::int32_t came_from = -1;  // predecessor on the search's best path
+  };
+  std::vector<SearchNode> nodes_;
   std::vector<std::uint16_t> moves_;  // per cell: bit i set when kMoves[i] is free from it
-  std::vector<std::int32_t> came_from_;  // per cell: predecessor on the search's best path
   std::uint32_t search_id_ = 0;
   int expansions_ = 0;
   // The search begin_search() set up (resumed by shortest_path()).
@@ -148,7 +163,7 @@ class LengthBound {
   std::int32_t search_goal_ = -1;
   double search_offsets_ = 0.0;  // end points' offsets from their cell centres + kSlackCells
   double search_bound_ = 0.0;
-  float to_goal_[kMaxLandmarks] = {};  // the goal cell's landmark distances
+  alignas(16) float to_goal_[kMaxLandmarks] = {};  // the goal cell's landmark distances
 };
 
 }  // namespace incline::core::planning

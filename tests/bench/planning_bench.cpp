@@ -28,6 +28,7 @@
 #include <string>
 #include <vector>
 
+#include "core/planning/crossing_bound.h"
 #include "core/planning/footprint_map.h"
 #include "core/planning/global_planner.h"
 #include "core/planning/grid_search.h"
@@ -570,8 +571,9 @@ void variants(const BenchMap& m, int runs, double budget_ms) {
 void bound_costs(const BenchMap& m) {
   std::printf("\n### Bound test on %s (per call, CPU)\n\n", m.name.c_str());
   std::printf(
-      "| query | Theta* m | landmark bound / Theta* | tightened / Theta* | expansions | landmark "
-      "bound us | tighten us |\n|---|---|---|---|---|---|---|\n");
+      "| query | Theta* m | landmark bound / Theta* | crossing bound / Theta* | tightened / Theta* "
+      "| expansions | landmark bound us | crossing bound us | tighten us |\n"
+      "|---|---|---|---|---|---|---|---|---|\n");
   LengthBound bound(PlannerOptions{}.length_bound, m.grid.geometry());
   if (!bound.build(*m.map)) return;
   const double ratio = PlannerOptions{}.refine_target_ratio;
@@ -589,13 +591,17 @@ void bound_costs(const BenchMap& m) {
     const double lb_us = (thread_cpu_ms() - c0) * 1000.0 / kReps;
     const double lb = bound.lower_bound(a, b);
     c0 = thread_cpu_ms();
+    for (int k = 0; k < kReps; ++k) sink += crossing_bound(*m.map, a, b, theta / ratio);
+    const double cb_us = (thread_cpu_ms() - c0) * 1000.0 / kReps;
+    const double cb = crossing_bound(*m.map, a, b, theta / ratio);
+    c0 = thread_cpu_ms();
     double t = 0.0;
     for (int k = 0; k < kReps; ++k) t = bound.tighten(a, b, theta / ratio);
     const double t_us = (thread_cpu_ms() - c0) * 1000.0 / kReps;
     total_us += lb * ratio < theta ? t_us : lb_us;
-    std::printf("| q%zu %s | %.2f | %.3f | %.3f | %d | %.3f | %.2f |%s\n", qi,
-                m.queries[qi].label.c_str(), theta * res, lb / theta, t / theta,
-                lb * ratio < theta ? bound.expansions() : 0, lb_us,
+    std::printf("| q%zu %s | %.2f | %.3f | %.3f | %.3f | %d | %.3f | %.3f | %.2f |%s\n", qi,
+                m.queries[qi].label.c_str(), theta * res, lb / theta, cb / theta, t / theta,
+                lb * ratio < theta ? bound.expansions() : 0, lb_us, cb_us,
                 lb * ratio < theta ? t_us : 0.0, sink < 0.0 ? " " : "");
   }
   std::printf("\nsum over the queries: %.2f us\n", total_us);

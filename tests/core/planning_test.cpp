@@ -13,6 +13,7 @@
 
 #include <gtest/gtest.h>
 
+#include "core/planning/crossing_bound.h"
 #include "core/planning/footprint_map.h"
 #include "core/planning/global_planner.h"
 #include "core/planning/grid_line.h"
@@ -1360,9 +1361,11 @@ TEST(Planner, EveryMovingAiQueryWithinTenPercentOfThetaStar) {
 }
 
 TEST(Planner, GridPathBlockedByAnOverlayLeavesItToTheRounds) {
-  // A wall with a gap at each end; the bottom way is the short one. An overlay closes the
-  // bottom gap: the bound (from the static map) cannot vouch for the only path left, the
-  // grid path goes through the closed gap and is refused, and the rounds run instead.
+  // A wall with a gap at each end; the bottom way is the short one. An overlay walls off the
+  // bottom gap's approach (a pocket left of it, away from the straight line, so that the
+  // crossing bound still sees the bottom way open): the landmark bound (static map) cannot
+  // vouch for the only path left, the grid path goes through the pocket and is refused, and
+  // the rounds run instead.
   auto grid = free_grid(40, 40);
   for (int y = 3; y <= 36; ++y) grid.set(20, y, maps::cell::kOccupied);
   FootprintMap map = make_map(grid, 0.0);
@@ -1378,8 +1381,11 @@ TEST(Planner, GridPathBlockedByAnOverlayLeavesItToTheRounds) {
     EXPECT_LE(planner.stats().smoothed_length_m, 1.10 * bottom) << seed;
     EXPECT_NE(planner.stats().grid_path, 1) << seed;  // not tried, or kept
   }
-  const std::vector<Point2D> gap{{1.025, 0.025}, {1.025, 0.075}, {1.025, 0.125}};
-  map.set_overlay(gap);
+  std::vector<Point2D> pocket;
+  for (int x = 10; x <= 19; ++x) pocket.push_back({(x + 0.5) * 0.05, 3.5 * 0.05});
+  for (int y = 0; y <= 2; ++y) pocket.push_back({10.5 * 0.05, (y + 0.5) * 0.05});
+  map.set_overlay(pocket);
+  ASSERT_EQ(map.component(map.to_grid(s)), map.component(map.to_grid(g)));
   ASSERT_GT(grid_search(map, s, g, GridSearchKind::kThetaStar).length_m, 1.5 * bottom);
   for (std::uint64_t seed = 1; seed <= 5; ++seed) {
     ASSERT_EQ(planner.solve(map, s, g, seed, term), PlanStatus::kOk);
@@ -1387,6 +1393,71 @@ TEST(Planner, GridPathBlockedByAnOverlayLeavesItToTheRounds) {
     EXPECT_EQ(planner.stats().refine_rounds, PlannerOptions{}.refine_rounds) << seed;
     EXPECT_EQ(validator.check(map, planner.path(), s, g), "") << seed;
     EXPECT_GT(planner.stats().smoothed_length_m, 1.4 * bottom) << seed;  // over the top
+  }
+}
+
+TEST(CrossingBound, ExactRoundAWallEndAndTheStraightLineWhenFree) {
+  // A wall x in [20, 21), y in [0, 16) cells between a and b at y = 10.5: the way round its
+  // top end passes the corners (20, 16) and (21, 16); the crossing at the middle of the blocked
+  // part must be at least 5.5 cells up (below, the wall reaches the map's edge).
+  auto grid = free_grid(40, 30);
+  for (int y = 0; y < 16; ++y) grid.set(20, y, maps::cell::kOccupied);
+  const FootprintMap map = make_map(grid, 0.0);
+  const GridPoint a{10.5, 10.5};
+  const GridPoint b{30.5, 10.5};
+  const double optimum = 2.0 * std::hypot(9.5, 5.5) + 1.0;
+  const double expected = 2.0 * std::hypot(10.0, 5.5);  // at x = 10 cells from a, r = 5.5
+  EXPECT_NEAR(crossing_bound(map, a, b, 1e9), expected, 1e-9);
+  EXPECT_LE(crossing_bound(map, a, b, 1e9), optimum);
+  // Asked for less: it may stop early, never below what was asked when it can show that.
+  EXPECT_GE(crossing_bound(map, a, b, 21.0), 21.0);
+  // A free line: the straight line, whatever was asked.
+  const GridPoint c{10.5, 20.5};
+  const GridPoint d{30.5, 20.5};
+  EXPECT_DOUBLE_EQ(crossing_bound(map, c, d, 1e9), distance(c, d));
+  // One cell lower the wall no longer blocks the line from c' to d': straight line again.
+  EXPECT_DOUBLE_EQ(crossing_bound(map, {10.5, 16.5}, {30.5, 16.5}, 1e9), 20.0);
+  EXPECT_GT(crossing_bound(map, {10.5, 15.5}, {30.5, 15.5}, 1e9), 20.0);
+}
+
+TEST(CrossingBound, NeverAboveThetaStarOnTheCafeAndMovingAiMaps) {
+  std::string err;
+  struct Case {
+    maps::OccupancyGrid grid;
+    double radius_m;
+  };
+  std::vector<Case> cases;
+  cases.push_back({testing::cafe_traversable(&err), 0.32});
+  ASSERT_GT(cases[0].grid.width(), 0) << err;
+  for (const char* name : {"room-64-64-8.map", "random-64-64-10.map", "maze-32-32-4.map"}) {
+    auto g = load_movingai_map(testing::movingai_path(name), 0.05);
+    ASSERT_TRUE(static_cast<bool>(g)) << name;
+    cases.push_back({std::move(*g), 0.0});
+  }
+  for (const auto& c : cases) {
+    const FootprintMap map = make_map(c.grid, c.radius_m);
+    std::int32_t best = 1;
+    for (std::int32_t l = 1; l <= map.component_count(); ++l) {
+      if (map.component_cells(l).size() > map.component_cells(best).size()) best = l;
+    }
+    const auto comp = map.component_cells(best);
+    Random rng(5);
+    const int w = c.grid.width();
+    int above_straight = 0;
+    for (int i = 0; i < 60; ++i) {
+      const auto ca = comp[rng.below(static_cast<std::uint32_t>(comp.size()))];
+      const auto cb = comp[rng.below(static_cast<std::uint32_t>(comp.size()))];
+      const GridPoint a{(ca % w) + rng.uniform01(), (ca / w) + rng.uniform01()};
+      const GridPoint b{(cb % w) + rng.uniform01(), (cb / w) + rng.uniform01()};
+      const double theta =
+          grid_search(map, map.to_world(a), map.to_world(b), GridSearchKind::kThetaStar).length_m /
+          map.resolution_m();
+      const double cb_full = crossing_bound(map, a, b, 1e9);
+      EXPECT_GE(cb_full, distance(a, b) - 1e-9);
+      EXPECT_LE(cb_full, theta + 1e-6) << i << " on " << c.grid.width() << "x" << c.grid.height();
+      above_straight += cb_full > distance(a, b) + 1e-6;
+    }
+    EXPECT_GT(above_straight, 0);  // it does bound something on every map
   }
 }
 
