@@ -57,22 +57,75 @@ double crossing_bound(const FootprintMap& map, const GridPoint& a, const GridPoi
   // The blocked part of the axis lies within [x0, x1] (from a, grid units).
   const double x0 = t_first * length;
   const double x1 = std::max(x0, t_last * length);
-  const int n = std::clamp(static_cast<int>(std::ceil(x1 - x0)), 1, std::max(1, max_samples));
+  const int n = std::clamp(static_cast<int>(std::ceil(x1 - x0)), 1,
+                           std::clamp(max_samples, 1, kMaxCrossingSamples));
   // A crossing farther out than enough / 2 already makes the bound reach enough (each of the
-  // two legs is at least as long as the offset).
+  // two legs is at least as long as the offset); farther walks could not raise it usefully.
   const double reach = std::max(0.0, 0.5 * enough) + 1.0;
+  const auto legs = [&](double x, double r_a, double r_b) {
+    const double y = length - x;
+    return std::sqrt(x * x + r_a * r_a) + std::sqrt(y * y + r_b * r_b);
+  };
+  // Gates: axis positions x[i] (increasing) with the blocked run to the left (up) and right.
+  double xs[kMaxCrossingSamples];
+  double up[kMaxCrossingSamples];
+  double down[kMaxCrossingSamples];
+  int m = 0;
+  bool all_blocked = true;
   double bound = length;
-  // The middle first: for a single obstacle it is usually the tightest position.
-  for (int k = 0; k < n && bound < enough; ++k) {
-    const int i = (n / 2 + (k % 2 == 0 ? k / 2 : n - 1 - k / 2)) % n;
+  for (int i = 0; i < n; ++i) {
     const double x = x0 + (i + 0.5) * (x1 - x0) / n;
     const GridPoint p{a.u + x * du, a.v + x * dv};
-    if (map.point_free(p)) continue;  // between two obstacles: no constraint here
-    const double r = std::min(blocked_run(map, p, -dv, du, reach), blocked_run(map, p, dv, -du, reach));
-    const double y = (length - x);
-    bound = std::max(bound, std::sqrt(x * x + r * r) + std::sqrt(y * y + r * r));
+    if (map.point_free(p)) {  // between two obstacles: no constraint here
+      all_blocked = false;
+      continue;
+    }
+    xs[m] = x;
+    up[m] = blocked_run(map, p, -dv, du, reach);
+    down[m] = blocked_run(map, p, dv, -du, reach);
+    // One gate alone: the path crosses it on the nearer side at best.
+    const double r = std::min(up[m], down[m]);
+    bound = std::max(bound, legs(x, r, r));
+    ++m;
   }
-  return bound;
+  if (bound >= enough || m < 2 || !all_blocked) return bound;
+  // All gates together, where the axis is blocked from the first to the last: the path's
+  // first crossings of the gates come in order. If all lie on one side, the path is at least
+  // the taut string over the gates' run ends on that side (the convex hull chain from a to
+  // b). If they do not, the path crosses the axis between two of them, which it can only do
+  // beside the blocked stretch, so it crosses some gate i on one side and then again on the
+  // other: at least legs to that gate plus up[i] + down[i] between its two crossings.
+  const GridPoint p0{a.u + xs[0] * du, a.v + xs[0] * dv};
+  const double span = xs[m - 1] - xs[0];
+  if (blocked_run(map, p0, du, dv, span + 1.0) < span) return bound;
+  const auto hull = [&](const double* r) {
+    // Upper convex hull of (0, 0), (xs[i], r[i]), (length, 0): monotone chain.
+    double hx[kMaxCrossingSamples + 2];
+    double hy[kMaxCrossingSamples + 2];
+    int k = 0;
+    const auto add = [&](double px, double py) {
+      while (k >= 2 &&
+             (hx[k - 1] - hx[k - 2]) * (py - hy[k - 2]) - (hy[k - 1] - hy[k - 2]) * (px - hx[k - 2]) >= 0.0) {
+        --k;
+      }
+      hx[k] = px;
+      hy[k] = py;
+      ++k;
+    };
+    add(0.0, 0.0);
+    for (int i = 0; i < m; ++i) add(xs[i], r[i]);
+    add(length, 0.0);
+    double len = 0.0;
+    for (int i = 1; i < k; ++i) len += std::hypot(hx[i] - hx[i - 1], hy[i] - hy[i - 1]);
+    return len;
+  };
+  double mixed = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < m; ++i) {
+    const double between = up[i] + down[i];
+    mixed = std::min(mixed, std::min(legs(xs[i], up[i], down[i]), legs(xs[i], down[i], up[i])) +
+                                between);
+  }
+  return std::max(bound, std::min({hull(up), hull(down), mixed}));
 }
 
 }  // namespace incline::core::planning

@@ -522,7 +522,7 @@ PlanStatus GlobalPlanner::solve(const FootprintMap& map, const core::Point2D& st
     const int rounds = reuse >= 2 ? options_.replan_refine_rounds : options_.refine_rounds;
     const bool bounded = bound_.matches(map);
     double lower = bounded ? bound_.lower_bound(s, g) : straight;
-    if (ratio > 0.0 && rounds > 0 && best > ratio * lower) {
+    if (options_.crossing_bound && ratio > 0.0 && rounds > 0 && best > ratio * lower) {
       // Round the obstacle on the straight line (exact, a few short walks on this map).
       lower = std::max(lower, crossing_bound(map, s, g, best / ratio));
       ++stats_.bound_tests;

@@ -131,6 +131,11 @@ struct PlannerOptions {
   /// the rounds run only when it still leaves the path unvouched (an overlay blocks it, or
   /// max_path_expansions ran out). false: rounds only.
   bool refine_grid_path = true;
+  /// Refinement's test: before the bounded A*, the crossing bound (crossing_bound.h: exact,
+  /// round the obstacle on the straight line, on the map with its overlay; under 2 µs). It
+  /// vouches for the café's "round a table / column / pane" paths, which otherwise took the
+  /// A* 50–250 cells (4–14 µs). false: landmarks and the A* only.
+  bool crossing_bound = true;
   /// The landmark table prepare() builds (0 landmarks: no table, the straight-line bound).
   LengthBoundOptions length_bound{};
   /// Refinement samples inside the ellipse whose major axis is this times the best smoothed

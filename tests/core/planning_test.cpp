@@ -1071,9 +1071,10 @@ TEST(Planner, DefaultRefinementKeepsTheCafeDetourQueryWithinTenPercent) {
 }
 
 TEST(Planner, BoundSparesRefinementWhereTheFirstPathIsGood) {
-  // Round table 1: the first paths are within 2 % of the optimum. With the landmark bound and
-  // its bounded A*, no query refines; with only the straight line (no prepare()), every one
-  // does (the way round the table is 25 % longer than the straight line).
+  // Round table 1: the first paths are within 2 % of the optimum. The crossing bound vouches
+  // for them at once (no A*, with or without prepare()); without it, the landmark bound and its
+  // bounded A* do (cells expanded); with only the straight line (no prepare(), no crossing
+  // bound), every one refines (the way round the table is 25 % longer than the straight line).
   std::string err;
   const auto grid = testing::cafe_traversable(&err);
   ASSERT_GT(grid.width(), 0) << err;
@@ -1081,17 +1082,33 @@ TEST(Planner, BoundSparesRefinementWhereTheFirstPathIsGood) {
   ASSERT_EQ(map.set_map(grid), MapStatus::kOk);
   const Point2D s{3.8, 3.0};
   const Point2D g{2.2, 3.0};
+  PlannerOptions no_crossing;
+  no_crossing.crossing_bound = false;
   GlobalPlanner prepared(PlannerOptions{}, grid.geometry());
+  GlobalPlanner landmarks(no_crossing, grid.geometry());
   ASSERT_TRUE(prepared.prepare(map));
+  ASSERT_TRUE(landmarks.prepare(map));
   GlobalPlanner unprepared(PlannerOptions{}, grid.geometry());
+  GlobalPlanner straight(no_crossing, grid.geometry());
   const Termination term = Termination::iterations(20000);
   for (std::uint64_t seed = 1; seed <= 10; ++seed) {
     ASSERT_EQ(prepared.solve(map, s, g, seed, term), PlanStatus::kOk);
     EXPECT_EQ(prepared.stats().refine_rounds, 0) << "seed " << seed;
-    EXPECT_GT(prepared.stats().bound_expansions, 0);
+    EXPECT_EQ(prepared.stats().grid_path, 0) << "seed " << seed;
+    EXPECT_EQ(prepared.stats().bound_tests, 1) << "seed " << seed;
+    EXPECT_EQ(prepared.stats().bound_expansions, 0);
     ASSERT_EQ(unprepared.solve(map, s, g, seed, term), PlanStatus::kOk);
-    EXPECT_GT(unprepared.stats().refine_rounds, 0) << "seed " << seed;
-    EXPECT_EQ(unprepared.stats().bound_expansions, 0);
+    EXPECT_EQ(unprepared.stats().refine_rounds, 0) << "seed " << seed;
+    EXPECT_EQ(unprepared.stats().bound_tests, 1) << "seed " << seed;
+    ASSERT_EQ(landmarks.solve(map, s, g, seed, term), PlanStatus::kOk);
+    EXPECT_EQ(landmarks.stats().refine_rounds, 0) << "seed " << seed;
+    EXPECT_EQ(landmarks.stats().grid_path, 0) << "seed " << seed;
+    EXPECT_GT(landmarks.stats().bound_expansions, 0);
+    ASSERT_EQ(straight.solve(map, s, g, seed, term), PlanStatus::kOk);
+    EXPECT_GT(straight.stats().refine_rounds, 0) << "seed " << seed;
+    EXPECT_EQ(straight.stats().bound_expansions, 0);
+    // The same first search: each bound is at least the next weaker one's.
+    EXPECT_GE(prepared.stats().lower_bound_m, unprepared.stats().lower_bound_m - 1e-9);
   }
 }
 
