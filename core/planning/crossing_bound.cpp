@@ -104,8 +104,9 @@ double crossing_bound(const FootprintMap& map, const GridPoint& a, const GridPoi
     double hy[kMaxCrossingSamples + 2];
     int k = 0;
     const auto add = [&](double px, double py) {
-      while (k >= 2 &&
-             (hx[k - 1] - hx[k - 2]) * (py - hy[k - 2]) - (hy[k - 1] - hy[k - 2]) * (px - hx[k - 2]) >= 0.0) {
+      while (k >= 2 && (hx[k - 1] - hx[k - 2]) * (py - hy[k - 2]) -
+                               (hy[k - 1] - hy[k - 2]) * (px - hx[k - 2]) >=
+                           0.0) {
         --k;
       }
       hx[k] = px;
@@ -122,8 +123,8 @@ double crossing_bound(const FootprintMap& map, const GridPoint& a, const GridPoi
   double mixed = std::numeric_limits<double>::infinity();
   for (int i = 0; i < m; ++i) {
     const double between = up[i] + down[i];
-    mixed = std::min(mixed, std::min(legs(xs[i], up[i], down[i]), legs(xs[i], down[i], up[i])) +
-                                between);
+    mixed = std::min(mixed,
+                     std::min(legs(xs[i], up[i], down[i]), legs(xs[i], down[i], up[i])) + between);
   }
   return std::max(bound, std::min({hull(up), hull(down), mixed}));
 }

@@ -25,9 +25,9 @@ inline constexpr int kMaxCrossingSamples = 16;
 
 /// The bound (grid units) for a path from a to b on `map` as it is now (overlay included); the
 /// straight line when a-b is free. Stops as soon as the bound reaches `enough` (grid units: the
-/// caller needs no more). At most `max_samples` (<= kMaxCrossingSamples) positions along a-b, each walking at most
-/// enough / 2 cells to each side. Real-time safe (no allocation, bounded work).
-[[nodiscard]] double crossing_bound(const FootprintMap& map, const GridPoint& a,
-                                    const GridPoint& b, double enough, int max_samples = 8) noexcept;
+/// caller needs no more). At most `max_samples` (<= kMaxCrossingSamples) positions along a-b, each
+/// walking at most enough / 2 cells to each side. Real-time safe (no allocation, bounded work).
+[[nodiscard]] double crossing_bound(const FootprintMap& map, const GridPoint& a, const GridPoint& b,
+                                    double enough, int max_samples = 8) noexcept;
 
 }  // namespace incline::core::planning

@@ -1,10 +1,10 @@
 #include "core/planning/global_planner.h"
 
-#include "core/planning/crossing_bound.h"
-
 #include <algorithm>
 #include <cmath>
 #include <utility>
+
+#include "core/planning/crossing_bound.h"
 
 namespace incline::core::planning {
 namespace {
@@ -535,7 +535,8 @@ PlanStatus GlobalPlanner::solve(const FootprintMap& map, const core::Point2D& st
       // Still not vouched for: the grid's shortest path (the same A*, resumed to the goal)
       // shows the optimum's side of every obstacle, where RRT rounds may keep missing it.
       PlanStatus why = PlanStatus::kTimeout;
-      if (options_.refine_grid_path && best > ratio * lower && !out_of_budget(termination, 0, why)) {
+      if (options_.refine_grid_path && best > ratio * lower &&
+          !out_of_budget(termination, 0, why)) {
         (void)try_grid_path(best, lower);
       }
       stats_.bound_expansions = bound_.expansions();

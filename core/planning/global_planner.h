@@ -29,16 +29,20 @@
 // in joining (candidates within σ). RRT-Connect extends one tree by σ towards x_rand and then
 // greedily steps the other tree towards the new node.
 //
-// Refinement (refine_rounds > 0, by default 3): after the first path, more searches from
-// fresh seeds that sample only the informed ellipse of the best length so far, keeping the
-// shortest smoothed path — but only while that path may be more than refine_target_ratio
-// times the optimum, judged against a lower bound on the optimal length (length_bound.h:
-// landmark distances computed once per static map by prepare(), or the straight line when
-// prepare() was not called). It undoes the first path's worst detours (the wrong side of an
-// obstacle, which no smoothing can change) and costs nothing on the queries whose first path
-// is provably close to the optimum. When refinement stops on the bound, the path is within
-// refine_target_ratio of the optimal length. A replan() to the same goal refines at most
-// replan_refine_rounds times (0 by default: latency first, the robot waits for it).
+// Refinement (refine_rounds > 0, by default 3) runs only while the path may be more than
+// refine_target_ratio times the optimum, judged against lower bounds on the optimal length,
+// cheapest first: the landmark bound (length_bound.h, built once per static map by
+// prepare(); the straight line without it), the crossing bound round the obstacle on the
+// straight line (crossing_bound.h, exact, on the map with its overlay), and the bounded A* on
+// the 16-move grid (LengthBound::tighten), only as far as it takes to vouch for the path.
+// When none vouches, the path really may be too long (the wrong side of an obstacle, which no
+// smoothing can change): the same A* is run on to the goal and its grid path, which lies in
+// the homotopy class of the grid optimum, is smoothed and kept when shorter
+// (refine_grid_path); only if an overlay blocks it (or its expansions run out) do RRT rounds
+// follow: more searches from fresh seeds sampling the informed ellipse of the best length.
+// When refinement stops on a bound, the path is within refine_target_ratio of the optimal
+// length. A replan() to the same goal refines only with replan_refine_rounds (0 by default:
+// latency first, the robot waits for it).
 //
 // Queries are answered like OMPL's solve(termination): a status with distinct failures. Start
 // and goal are validated first; two valid points in different free components (labelled once
@@ -115,9 +119,10 @@ struct PlannerOptions {
   /// node in the door, from which the next room is in view. Maps without such cells (the
   /// café at the robot's footprint) sample as before.
   double narrow_sample_fraction = 0.5;
-  /// Refinement: after the first path, up to this many more searches (within the
-  /// termination condition), sampling only the ellipse where a shorter path could pass; the
-  /// shortest smoothed path is kept. 0: the first path (the paper's planner).
+  /// Refinement: after the first path, when the bounds cannot vouch for it, the grid path
+  /// (refine_grid_path) and then up to this many more searches (within the termination
+  /// condition), sampling only the ellipse where a shorter path could pass; the shortest
+  /// smoothed path is kept. 0: the first path (the paper's planner), no bound test at all.
   int refine_rounds = 3;
   /// Refinement runs only while the best path is longer than this times the lower bound on
   /// the optimal length (LengthBound; the straight line without prepare()): a path within it
@@ -292,7 +297,7 @@ class GlobalPlanner {
   /// Refinement's first step: the bound's grid path into cand_raw_, checked on map_ (with its
   /// overlay), smoothed and kept when shorter than `best` (updated). True when kept.
   bool try_grid_path(double& best, double& lower) noexcept;
-  void keep_candidate() noexcept;      // the candidate becomes the result
+  void keep_candidate() noexcept;  // the candidate becomes the result
   bool segment_free(const GridPoint& a, const GridPoint& b) noexcept {
     ++stats_.segment_checks;
     return map_->segment_free(a, b);

@@ -350,7 +350,8 @@ bool LengthBound::begin_search(const GridPoint& a, const GridPoint& b) noexcept 
   const double du = ax - bx;
   const double dv = ay - by;
   nodes_[su].g = 0.0f;
-  nodes_[su].f = std::max(heuristic(start, to_goal_), static_cast<float>(std::sqrt(du * du + dv * dv)));
+  nodes_[su].f =
+      std::max(heuristic(start, to_goal_), static_cast<float>(std::sqrt(du * du + dv * dv)));
   nodes_[su].stamp = search_id_;
   nodes_[su].came_from = -1;
   heap_push(start, nodes_[su].f);
@@ -452,7 +453,8 @@ int LengthBound::shortest_path(const GridPoint& a, const GridPoint& b, GridPoint
   const auto turns = [&](auto&& emit) {
     std::int32_t next = -1;
     for (std::int32_t c = search_goal_; c >= 0; c = nodes_[static_cast<std::size_t>(c)].came_from) {
-      const std::int32_t prev = c == search_start_ ? -1 : nodes_[static_cast<std::size_t>(c)].came_from;
+      const std::int32_t prev =
+          c == search_start_ ? -1 : nodes_[static_cast<std::size_t>(c)].came_from;
       const bool keep = next < 0 || prev < 0 || (c - prev) != (next - c);
       if (keep) emit(c);
       next = c;

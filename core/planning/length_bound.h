@@ -37,8 +37,9 @@ struct LengthBoundOptions {
   int max_expansions = 4096;
   /// shortest_path(): most cells the same search may expand in all, to the goal (0: every
   /// cell of the map, which bounds it anyway: with a consistent heuristic no cell is expanded
-  /// twice).
-  int max_path_expansions = 0;
+  /// twice). 16384 cells take about 1 ms (café: 1200–1600 for its detour queries); beyond,
+  /// the planner's RRT rounds take over.
+  int max_path_expansions = 16384;
 };
 
 class LengthBound {
@@ -140,7 +141,7 @@ class LengthBound {
     std::int32_t cell;
   };
   std::vector<HeapEntry> heap_;
-  std::vector<std::int32_t> heap_pos_;    // per cell: position in heap_, -1 when absent
+  std::vector<std::int32_t> heap_pos_;  // per cell: position in heap_, -1 when absent
   int heap_size_ = 0;
   // The static free cells build() saw (tighten() runs without the map), and tighten()'s search.
   std::vector<std::uint8_t> free_;

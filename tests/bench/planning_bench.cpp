@@ -220,9 +220,8 @@ void print_row(const Row& r) {
                "  %s: prepare %.2f ms CPU; refined %d/%d runs (grid path tried %d, kept %d); "
                "lower bound / Theta* min %s, median %s, max %s\n",
                r.planner.c_str(), r.prepare_cpu_ms, refined, static_cast<int>(n), grid_tried,
-               grid_kept,
-               fmt(3, quantile(bound, 0.0)).c_str(), fmt(3, quantile(bound, 0.5)).c_str(),
-               fmt(3, quantile(bound, 1.0)).c_str());
+               grid_kept, fmt(3, quantile(bound, 0.0)).c_str(),
+               fmt(3, quantile(bound, 0.5)).c_str(), fmt(3, quantile(bound, 1.0)).c_str());
 }
 
 // ---- our planners
@@ -753,10 +752,11 @@ int main(int argc, char** argv) {
     } else if (a == "--only") {
       only = need("--only");
     } else {
-      std::fprintf(stderr,
-                   "usage: planning_bench [--map MAP.yaml [--radius M]]... [--runs N] "
-                   "[--budget-ms MS] [--quick] [--only SUBSTRING] [--variants] [--replanning] [--bound] "
-                   "[--vss-only] [--refine-target RATIO]\n");
+      std::fprintf(
+          stderr,
+          "usage: planning_bench [--map MAP.yaml [--radius M]]... [--runs N] "
+          "[--budget-ms MS] [--quick] [--only SUBSTRING] [--variants] [--replanning] [--bound] "
+          "[--vss-only] [--refine-target RATIO]\n");
       return 2;
     }
   }
