@@ -578,6 +578,7 @@ void bound_costs(const BenchMap& m) {
   const double ratio = PlannerOptions{}.refine_target_ratio;
   const double res = m.grid.resolution();
   double total_us = 0.0;
+  double total_old_us = 0.0;
   for (std::size_t qi = 0; qi < m.queries.size(); ++qi) {
     const GridPoint a = m.map->to_grid(m.queries[qi].start);
     const GridPoint b = m.map->to_grid(m.queries[qi].goal);
@@ -597,13 +598,20 @@ void bound_costs(const BenchMap& m) {
     double t = 0.0;
     for (int k = 0; k < kReps; ++k) t = bound.tighten(a, b, theta / ratio);
     const double t_us = (thread_cpu_ms() - c0) * 1000.0 / kReps;
-    total_us += lb * ratio < theta ? t_us : lb_us;
+    // The planner's cascade: landmarks, then the crossing bound, then the A* (for a path
+    // of Theta*'s length); and the previous one, landmarks then the A*.
+    const bool need = lb * ratio < theta;
+    total_us += lb_us + (need ? cb_us + (std::max(lb, cb) * ratio < theta ? t_us : 0.0) : 0.0);
+    total_old_us += lb_us + (need ? t_us : 0.0);
     std::printf("| q%zu %s | %.2f | %.3f | %.3f | %.3f | %d | %.3f | %.3f | %.2f |%s\n", qi,
                 m.queries[qi].label.c_str(), theta * res, lb / theta, cb / theta, t / theta,
                 lb * ratio < theta ? bound.expansions() : 0, lb_us, cb_us,
                 lb * ratio < theta ? t_us : 0.0, sink < 0.0 ? " " : "");
   }
-  std::printf("\nsum over the queries: %.2f us\n", total_us);
+  std::printf(
+      "\nsum over the queries: %.2f us (landmarks, crossing bound, A*); %.2f us (landmarks, "
+      "A*)\n",
+      total_us, total_old_us);
 }
 
 void replanning(BenchMap& m, int runs, double budget_ms, bool reuse,
