@@ -1478,5 +1478,52 @@ TEST(CrossingBound, NeverAboveThetaStarOnTheCafeAndMovingAiMaps) {
   }
 }
 
+TEST(CrossingBound, PositionsTogetherRoundADiskBeatOnePosition) {
+  // A disk of radius 10 cells between a and b, each 12 cells from its centre: one position
+  // gives the chord over the top (2 sqrt(12² + 10²) = 31.2), all of them together the taut
+  // string over the disk's top, closer to the way round it (Theta*).
+  auto grid = free_grid(60, 60);
+  for (int y = 0; y < 60; ++y) {
+    for (int x = 0; x < 60; ++x) {
+      if (std::hypot(x + 0.5 - 30.0, y + 0.5 - 30.0) <= 10.0) grid.set(x, y, maps::cell::kOccupied);
+    }
+  }
+  const FootprintMap map = make_map(grid, 0.0);
+  const GridPoint a{18.0, 30.0};
+  const GridPoint b{42.0, 30.0};
+  const double theta =
+      grid_search(map, map.to_world(a), map.to_world(b), GridSearchKind::kThetaStar).length_m /
+      map.resolution_m();
+  const double one = crossing_bound(map, a, b, 1e9, 1);
+  const double many = crossing_bound(map, a, b, 1e9, 8);
+  EXPECT_NEAR(one, 2.0 * std::hypot(12.0, 10.0), 0.6);  // the run ends on the cell grid
+  EXPECT_GT(many, one + 1.0);
+  EXPECT_LE(many, theta + 1e-6);
+  // Measured 0.94 of Theta*: 8 positions inscribe a polygon in the arc (one gives 0.89).
+  EXPECT_GE(many, 0.93 * theta);
+  EXPECT_LT(one, 0.90 * theta);
+}
+
+TEST(LengthBound, ShortestPathGivesUpBeyondItsExpansions) {
+  // Round the end of a long wall: the grid path needs a few hundred expansions; with 20 it
+  // is not found (the planner then leaves it to the RRT rounds), with the default it is.
+  auto grid = free_grid(60, 40);
+  for (int y = 0; y < 36; ++y) grid.set(30, y, maps::cell::kOccupied);
+  const FootprintMap map = make_map(grid, 0.0);
+  const GridPoint a{10.5, 5.5};
+  const GridPoint b{50.5, 5.5};
+  std::vector<GridPoint> out(4096);
+  LengthBound few(LengthBoundOptions{.max_path_expansions = 20}, grid.geometry());
+  LengthBound enough(LengthBoundOptions{}, grid.geometry());
+  ASSERT_TRUE(few.build(map));
+  ASSERT_TRUE(enough.build(map));
+  EXPECT_EQ(few.shortest_path(a, b, out.data(), static_cast<int>(out.size())), 0);
+  EXPECT_LE(few.expansions(), 20);
+  const int n = enough.shortest_path(a, b, out.data(), static_cast<int>(out.size()));
+  ASSERT_GE(n, 3);
+  EXPECT_GT(enough.expansions(), 20);
+  EXPECT_LE(enough.expansions(), LengthBoundOptions{}.max_path_expansions);
+}
+
 }  // namespace
 }  // namespace incline::core::planning
