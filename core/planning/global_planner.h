@@ -189,8 +189,8 @@ struct PlanStats {
   int refine_improvements = 0;        ///< ... that shortened the path
   double lower_bound_m = 0.0;         ///< the lower bound on the optimal length refinement used
   int bound_expansions = 0;           ///< cells LengthBound::tighten() expanded for it
-  /// Bounds computed beyond the landmarks' (0: they, or the straight line, vouched; 1: the
-  /// crossing bound did, crossing_bound.h; 2: the bounded A* ran too).
+  /// Bounds computed beyond the landmarks' (0: they, or the straight line, vouched for the
+  /// path; 1: the crossing bound was computed, crossing_bound.h; 2: the bounded A* ran too).
   int bound_tests = 0;
   /// Refinement took the grid's shortest path (PlannerOptions::refine_grid_path): 0 not
   /// tried, 1 tried but not kept (blocked by an overlay or not shorter), 2 kept.
