@@ -29,16 +29,20 @@
 // in joining (candidates within σ). RRT-Connect extends one tree by σ towards x_rand and then
 // greedily steps the other tree towards the new node.
 //
-// Refinement (refine_rounds > 0, by default 3): after the first path, more searches from
-// fresh seeds that sample only the informed ellipse of the best length so far, keeping the
-// shortest smoothed path — but only while that path may be more than refine_target_ratio
-// times the optimum, judged against a lower bound on the optimal length (length_bound.h:
-// landmark distances computed once per static map by prepare(), or the straight line when
-// prepare() was not called). It undoes the first path's worst detours (the wrong side of an
-// obstacle, which no smoothing can change) and costs nothing on the queries whose first path
-// is provably close to the optimum. When refinement stops on the bound, the path is within
-// refine_target_ratio of the optimal length. A replan() to the same goal refines at most
-// replan_refine_rounds times (0 by default: latency first, the robot waits for it).
+// Refinement (refine_rounds > 0, by default 3) runs only while the path may be more than
+// refine_target_ratio times the optimum, judged against lower bounds on the optimal length,
+// cheapest first: the landmark bound (length_bound.h, built once per static map by
+// prepare(); the straight line without it), the crossing bound round the obstacle on the
+// straight line (crossing_bound.h, exact, on the map with its overlay), and the bounded A* on
+// the 16-move grid (LengthBound::tighten), only as far as it takes to vouch for the path.
+// When none vouches, the path really may be too long (the wrong side of an obstacle, which no
+// smoothing can change): the same A* is run on to the goal and its grid path, which lies in
+// the homotopy class of the grid optimum, is smoothed and kept when shorter
+// (refine_grid_path); only if an overlay blocks it (or its expansions run out) do RRT rounds
+// follow: more searches from fresh seeds sampling the informed ellipse of the best length.
+// When refinement stops on a bound, the path is within refine_target_ratio of the optimal
+// length. A replan() to the same goal refines only with replan_refine_rounds (0 by default:
+// latency first, the robot waits for it).
 //
 // Queries are answered like OMPL's solve(termination): a status with distinct failures. Start
 // and goal are validated first; two valid points in different free components (labelled once
@@ -115,14 +119,28 @@ struct PlannerOptions {
   /// node in the door, from which the next room is in view. Maps without such cells (the
   /// café at the robot's footprint) sample as before.
   double narrow_sample_fraction = 0.5;
-  /// Refinement: after the first path, up to this many more searches (within the
-  /// termination condition), sampling only the ellipse where a shorter path could pass; the
-  /// shortest smoothed path is kept. 0: the first path (the paper's planner).
+  /// Refinement: after the first path, when the bounds cannot vouch for it, the grid path
+  /// (refine_grid_path) and then up to this many more searches (within the termination
+  /// condition), sampling only the ellipse where a shorter path could pass; the shortest
+  /// smoothed path is kept. 0: the first path (the paper's planner), no bound test at all.
   int refine_rounds = 3;
   /// Refinement runs only while the best path is longer than this times the lower bound on
   /// the optimal length (LengthBound; the straight line without prepare()): a path within it
   /// is within it of the optimum. 0: every round runs (no test).
   double refine_target_ratio = 1.10;
+  /// Refinement, first step (with prepare(), and when the bound cannot vouch for the first
+  /// path): the shortest path on the 16-move grid of the static map, from the same A* that
+  /// tightened the bound (LengthBound::shortest_path, resumed where it stopped), smoothed and
+  /// kept when shorter. It lies in the homotopy class of the optimum, which RRT rounds may
+  /// miss (random-64-64-10 1.575, room-64-64-8 1.744 after 3 rounds: docs/benchmarks.md);
+  /// the rounds run only when it still leaves the path unvouched (an overlay blocks it, or
+  /// max_path_expansions ran out). false: rounds only.
+  bool refine_grid_path = true;
+  /// Refinement's test: before the bounded A*, the crossing bound (crossing_bound.h: exact,
+  /// round the obstacle on the straight line, on the map with its overlay; under 2 µs). It
+  /// vouches for the café's "round a table / column / pane" paths, which otherwise took the
+  /// A* 50–250 cells (4–14 µs). false: landmarks and the A* only.
+  bool crossing_bound = true;
   /// The landmark table prepare() builds (0 landmarks: no table, the straight-line bound).
   LengthBoundOptions length_bound{};
   /// Refinement samples inside the ellipse whose major axis is this times the best smoothed
@@ -171,6 +189,12 @@ struct PlanStats {
   int refine_improvements = 0;        ///< ... that shortened the path
   double lower_bound_m = 0.0;         ///< the lower bound on the optimal length refinement used
   int bound_expansions = 0;           ///< cells LengthBound::tighten() expanded for it
+  /// Bounds computed beyond the landmarks' (0: they, or the straight line, vouched for the
+  /// path; 1: the crossing bound was computed, crossing_bound.h; 2: the bounded A* ran too).
+  int bound_tests = 0;
+  /// Refinement took the grid's shortest path (PlannerOptions::refine_grid_path): 0 not
+  /// tried, 1 tried but not kept (blocked by an overlay or not shorter), 2 kept.
+  int grid_path = 0;
   std::int64_t samples = 0;
   std::int64_t extensions = 0;          ///< extension attempts (samples, connect steps)
   std::int64_t extensions_blocked = 0;  ///< dropped: blocked before min_extension from x_near
@@ -270,7 +294,10 @@ class GlobalPlanner {
   PlanStatus finish(const FootprintMap& map, const core::Point2D& start, const core::Point2D& goal,
                     double best) noexcept;
   double smooth_candidate() noexcept;  // cand_raw_ -> cand_path_, returns its length (cells)
-  void keep_candidate() noexcept;      // the candidate becomes the result
+  /// Refinement's first step: the bound's grid path into cand_raw_, checked on map_ (with its
+  /// overlay), smoothed and kept when shorter than `best` (updated). True when kept.
+  bool try_grid_path(double& best, double& lower) noexcept;
+  void keep_candidate() noexcept;  // the candidate becomes the result
   bool segment_free(const GridPoint& a, const GridPoint& b) noexcept {
     ++stats_.segment_checks;
     return map_->segment_free(a, b);

@@ -28,9 +28,11 @@
 #include <string>
 #include <vector>
 
+#include "core/planning/crossing_bound.h"
 #include "core/planning/footprint_map.h"
 #include "core/planning/global_planner.h"
 #include "core/planning/grid_search.h"
+#include "core/planning/length_bound.h"
 #include "core/planning/movingai_map.h"
 #include "core/planning/random.h"
 #include "maps/grid/map_io.h"
@@ -77,33 +79,6 @@ struct BenchMap {
   std::vector<double> astar_m;
 };
 
-// Random solvable queries: both ends in the largest component, far apart, not in direct view.
-std::vector<Query> random_queries(const FootprintMap& map, int count, std::uint64_t seed) {
-  std::int32_t best = 0;
-  std::size_t best_size = 0;
-  for (std::int32_t c = 1; c <= map.component_count(); ++c) {
-    if (map.component_cells(c).size() > best_size) {
-      best_size = map.component_cells(c).size();
-      best = c;
-    }
-  }
-  std::vector<Query> out;
-  if (best == 0) return out;
-  const auto cells = map.component_cells(best);
-  const int w = map.geometry().width;
-  const double min_sep = 0.4 * std::max(map.geometry().width, map.geometry().height);
-  Random rng(seed);
-  for (int tries = 0; static_cast<int>(out.size()) < count && tries < 200000; ++tries) {
-    const auto a = cells[rng.below(static_cast<std::uint32_t>(cells.size()))];
-    const auto b = cells[rng.below(static_cast<std::uint32_t>(cells.size()))];
-    const GridPoint ga{(a % w) + 0.5, (a / w) + 0.5};
-    const GridPoint gb{(b % w) + 0.5, (b / w) + 0.5};
-    if (distance(ga, gb) < min_sep || map.segment_free(ga, gb)) continue;
-    out.push_back({map.to_world(ga), map.to_world(gb), "random"});
-  }
-  return out;
-}
-
 bool prepare(BenchMap& m) {
   m.map = std::make_unique<FootprintMap>(FootprintMapOptions{.footprint_radius_m = m.radius_m});
   const auto t0 = Clock::now();
@@ -117,7 +92,7 @@ bool prepare(BenchMap& m) {
                "%zu in narrow passages\n",
                m.name.c_str(), m.grid.width(), m.grid.height(), m.radius_m, ms_since(t0),
                m.map->component_count(), m.map->free_cell_count(), m.map->narrow_cells().size());
-  if (m.queries.empty()) m.queries = random_queries(*m.map, 20, 2017);
+  if (m.queries.empty()) m.queries = testing::random_far_queries(*m.map, 20, 2017);
   std::vector<Query> valid;
   for (const auto& q : m.queries) {
     if (m.map->classify(q.start) != PointValidity::kFree ||
@@ -159,7 +134,8 @@ struct Run {
   double smooth_m = 0.0;
   double ratio = 0.0;        // smoothed / Theta*
   double ratio_a8 = 0.0;     // smoothed / A*-8
-  bool refined = false;      // at least one refinement round ran
+  bool refined = false;      // at least one refinement round ran, or the grid path was tried
+  int grid_path = 0;         // PlanStats::grid_path (0 not tried, 1 tried, 2 kept)
   double bound_ratio = 0.0;  // the planner's lower bound / Theta* (0 for a direct path)
 };
 
@@ -231,17 +207,21 @@ void print_row(const Row& r) {
   // Refinement: how many runs it touched, and how tight the lower bound was (bound / Theta*
   // must stay at or below 1 up to the grid's stretch; 1 is exact).
   int refined = 0;
+  int grid_tried = 0;
+  int grid_kept = 0;
   std::vector<double> bound;
   for (const auto& x : r.runs) {
     refined += x.refined ? 1 : 0;
+    grid_tried += x.grid_path > 0 ? 1 : 0;
+    grid_kept += x.grid_path == 2 ? 1 : 0;
     if (x.ok && x.reference && x.bound_ratio > 0.0) bound.push_back(x.bound_ratio);
   }
   std::fprintf(stderr,
-               "  %s: prepare %.2f ms CPU; refined %d/%d runs; lower bound / Theta* min %s, "
-               "median %s, max %s\n",
-               r.planner.c_str(), r.prepare_cpu_ms, refined, static_cast<int>(n),
-               fmt(3, quantile(bound, 0.0)).c_str(), fmt(3, quantile(bound, 0.5)).c_str(),
-               fmt(3, quantile(bound, 1.0)).c_str());
+               "  %s: prepare %.2f ms CPU; refined %d/%d runs (grid path tried %d, kept %d); "
+               "lower bound / Theta* min %s, median %s, max %s\n",
+               r.planner.c_str(), r.prepare_cpu_ms, refined, static_cast<int>(n), grid_tried,
+               grid_kept, fmt(3, quantile(bound, 0.0)).c_str(),
+               fmt(3, quantile(bound, 0.5)).c_str(), fmt(3, quantile(bound, 1.0)).c_str());
 }
 
 // ---- our planners
@@ -283,7 +263,8 @@ Row run_ours(const BenchMap& m, const std::string& label, const PlannerOptions& 
       r.raw_m = st.raw_length_m;
       r.smooth_m = st.smoothed_length_m;
       r.reference = m.theta_m[qi] > 0.0;
-      r.refined = st.refine_rounds > 0;
+      r.refined = st.refine_rounds > 0 || st.grid_path > 0;
+      r.grid_path = st.grid_path;
       if (r.reference) {
         r.bound_ratio = st.lower_bound_m / m.theta_m[qi];
         r.ratio = st.smoothed_length_m / m.theta_m[qi];
@@ -293,9 +274,9 @@ Row run_ours(const BenchMap& m, const std::string& label, const PlannerOptions& 
       if (std::getenv("PLANNING_BENCH_QUERIES") != nullptr) {  // per-run diagnosis
         std::fprintf(stderr,
                      "  q%zu s%d: bound/theta %.3f smoothed/theta %.3f rounds %d cpu %.3f bound "
-                     "expansions %d\n",
+                     "expansions %d grid path %d\n",
                      qi, seed, r.bound_ratio, r.ratio, st.refine_rounds, r.cpu_ms,
-                     st.bound_expansions);
+                     st.bound_expansions, st.grid_path);
       }
     }
   }
@@ -583,6 +564,56 @@ void variants(const BenchMap& m, int runs, double budget_ms) {
 
 // seed_after: PlannerOptions::replan_seed_after_iterations (0: the old path's chains seed the
 // trees at once; the default: after that many iterations from scratch).
+// The cost of the bound test alone (GlobalPlanner's refinement test), per query: the landmark
+// bound, and the bounded A* (LengthBound::tighten) asked to vouch for a path of 1.0 times
+// Theta* at the default 1.10 target, repeated (CPU time per call, expansions).
+void bound_costs(const BenchMap& m) {
+  std::printf("\n### Bound test on %s (per call, CPU)\n\n", m.name.c_str());
+  std::printf(
+      "| query | Theta* m | landmark bound / Theta* | crossing bound / Theta* | tightened / Theta* "
+      "| expansions | landmark bound us | crossing bound us | tighten us |\n"
+      "|---|---|---|---|---|---|---|---|---|\n");
+  LengthBound bound(PlannerOptions{}.length_bound, m.grid.geometry());
+  if (!bound.build(*m.map)) return;
+  const double ratio = PlannerOptions{}.refine_target_ratio;
+  const double res = m.grid.resolution();
+  double total_us = 0.0;
+  double total_old_us = 0.0;
+  for (std::size_t qi = 0; qi < m.queries.size(); ++qi) {
+    const GridPoint a = m.map->to_grid(m.queries[qi].start);
+    const GridPoint b = m.map->to_grid(m.queries[qi].goal);
+    const double theta = m.theta_m[qi] / res;
+    if (theta <= 0.0 || m.map->segment_free(a, b)) continue;
+    constexpr int kReps = 2000;
+    double sink = 0.0;
+    double c0 = thread_cpu_ms();
+    for (int k = 0; k < kReps; ++k) sink += bound.lower_bound(a, b);
+    const double lb_us = (thread_cpu_ms() - c0) * 1000.0 / kReps;
+    const double lb = bound.lower_bound(a, b);
+    c0 = thread_cpu_ms();
+    for (int k = 0; k < kReps; ++k) sink += crossing_bound(*m.map, a, b, theta / ratio);
+    const double cb_us = (thread_cpu_ms() - c0) * 1000.0 / kReps;
+    const double cb = crossing_bound(*m.map, a, b, theta / ratio);
+    c0 = thread_cpu_ms();
+    double t = 0.0;
+    for (int k = 0; k < kReps; ++k) t = bound.tighten(a, b, theta / ratio);
+    const double t_us = (thread_cpu_ms() - c0) * 1000.0 / kReps;
+    // The planner's cascade: landmarks, then the crossing bound, then the A* (for a path
+    // of Theta*'s length); and the previous one, landmarks then the A*.
+    const bool need = lb * ratio < theta;
+    total_us += lb_us + (need ? cb_us + (std::max(lb, cb) * ratio < theta ? t_us : 0.0) : 0.0);
+    total_old_us += lb_us + (need ? t_us : 0.0);
+    std::printf("| q%zu %s | %.2f | %.3f | %.3f | %.3f | %d | %.3f | %.3f | %.2f |%s\n", qi,
+                m.queries[qi].label.c_str(), theta * res, lb / theta, cb / theta, t / theta,
+                lb * ratio < theta ? bound.expansions() : 0, lb_us, cb_us,
+                lb * ratio < theta ? t_us : 0.0, sink < 0.0 ? " " : "");
+  }
+  std::printf(
+      "\nsum over the queries: %.2f us (landmarks, crossing bound, A*); %.2f us (landmarks, "
+      "A*)\n",
+      total_us, total_old_us);
+}
+
 void replanning(BenchMap& m, int runs, double budget_ms, bool reuse,
                 int seed_after = PlannerOptions{}.replan_seed_after_iterations) {
   // For each query: plan, then a 0.5 m box appears on the path halfway along it (as the local
@@ -681,6 +712,7 @@ int main(int argc, char** argv) {
   double budget_ms = 50.0;
   bool quick = false;
   bool want_variants = false;
+  bool want_bound = false;  // --bound: the bound test's cost per query
   bool vss_only = false;
   double refine_target = PlannerOptions{}.refine_target_ratio;
   bool want_replanning = false;
@@ -717,6 +749,8 @@ int main(int argc, char** argv) {
       quick = true;
     } else if (a == "--replanning") {
       want_replanning = true;
+    } else if (a == "--bound") {
+      want_bound = true;
     } else if (a == "--variants") {
       want_variants = true;
     } else if (a == "--vss-only") {
@@ -726,10 +760,11 @@ int main(int argc, char** argv) {
     } else if (a == "--only") {
       only = need("--only");
     } else {
-      std::fprintf(stderr,
-                   "usage: planning_bench [--map MAP.yaml [--radius M]]... [--runs N] "
-                   "[--budget-ms MS] [--quick] [--only SUBSTRING] [--variants] [--replanning] "
-                   "[--vss-only] [--refine-target RATIO]\n");
+      std::fprintf(
+          stderr,
+          "usage: planning_bench [--map MAP.yaml [--radius M]]... [--runs N] "
+          "[--budget-ms MS] [--quick] [--only SUBSTRING] [--variants] [--replanning] [--bound] "
+          "[--vss-only] [--refine-target RATIO]\n");
       return 2;
     }
   }
@@ -791,6 +826,10 @@ int main(int argc, char** argv) {
     replanning(all.front(), runs, budget_ms, false);
     replanning(all.front(), runs, budget_ms, true, 0);
     replanning(all.front(), runs, budget_ms, true);
+    return 0;
+  }
+  if (want_bound) {
+    for (const auto& m : all) bound_costs(m);
     return 0;
   }
   if (want_variants) {

@@ -13,6 +13,7 @@
 
 #include <gtest/gtest.h>
 
+#include "core/planning/crossing_bound.h"
 #include "core/planning/footprint_map.h"
 #include "core/planning/global_planner.h"
 #include "core/planning/grid_line.h"
@@ -1070,9 +1071,10 @@ TEST(Planner, DefaultRefinementKeepsTheCafeDetourQueryWithinTenPercent) {
 }
 
 TEST(Planner, BoundSparesRefinementWhereTheFirstPathIsGood) {
-  // Round table 1: the first paths are within 2 % of the optimum. With the landmark bound and
-  // its bounded A*, no query refines; with only the straight line (no prepare()), every one
-  // does (the way round the table is 25 % longer than the straight line).
+  // Round table 1: the first paths are within 2 % of the optimum. The crossing bound vouches
+  // for them at once (no A*, with or without prepare()); without it, the landmark bound and its
+  // bounded A* do (cells expanded); with only the straight line (no prepare(), no crossing
+  // bound), every one refines (the way round the table is 25 % longer than the straight line).
   std::string err;
   const auto grid = testing::cafe_traversable(&err);
   ASSERT_GT(grid.width(), 0) << err;
@@ -1080,17 +1082,33 @@ TEST(Planner, BoundSparesRefinementWhereTheFirstPathIsGood) {
   ASSERT_EQ(map.set_map(grid), MapStatus::kOk);
   const Point2D s{3.8, 3.0};
   const Point2D g{2.2, 3.0};
+  PlannerOptions no_crossing;
+  no_crossing.crossing_bound = false;
   GlobalPlanner prepared(PlannerOptions{}, grid.geometry());
+  GlobalPlanner landmarks(no_crossing, grid.geometry());
   ASSERT_TRUE(prepared.prepare(map));
+  ASSERT_TRUE(landmarks.prepare(map));
   GlobalPlanner unprepared(PlannerOptions{}, grid.geometry());
+  GlobalPlanner straight(no_crossing, grid.geometry());
   const Termination term = Termination::iterations(20000);
   for (std::uint64_t seed = 1; seed <= 10; ++seed) {
     ASSERT_EQ(prepared.solve(map, s, g, seed, term), PlanStatus::kOk);
     EXPECT_EQ(prepared.stats().refine_rounds, 0) << "seed " << seed;
-    EXPECT_GT(prepared.stats().bound_expansions, 0);
+    EXPECT_EQ(prepared.stats().grid_path, 0) << "seed " << seed;
+    EXPECT_EQ(prepared.stats().bound_tests, 1) << "seed " << seed;
+    EXPECT_EQ(prepared.stats().bound_expansions, 0);
     ASSERT_EQ(unprepared.solve(map, s, g, seed, term), PlanStatus::kOk);
-    EXPECT_GT(unprepared.stats().refine_rounds, 0) << "seed " << seed;
-    EXPECT_EQ(unprepared.stats().bound_expansions, 0);
+    EXPECT_EQ(unprepared.stats().refine_rounds, 0) << "seed " << seed;
+    EXPECT_EQ(unprepared.stats().bound_tests, 1) << "seed " << seed;
+    ASSERT_EQ(landmarks.solve(map, s, g, seed, term), PlanStatus::kOk);
+    EXPECT_EQ(landmarks.stats().refine_rounds, 0) << "seed " << seed;
+    EXPECT_EQ(landmarks.stats().grid_path, 0) << "seed " << seed;
+    EXPECT_GT(landmarks.stats().bound_expansions, 0);
+    ASSERT_EQ(straight.solve(map, s, g, seed, term), PlanStatus::kOk);
+    EXPECT_GT(straight.stats().refine_rounds, 0) << "seed " << seed;
+    EXPECT_EQ(straight.stats().bound_expansions, 0);
+    // The same first search: each bound is at least the next weaker one's.
+    EXPECT_GE(prepared.stats().lower_bound_m, unprepared.stats().lower_bound_m - 1e-9);
   }
 }
 
@@ -1232,11 +1250,279 @@ TEST(Planner, SameGoalReplansRefineOnlyWhenAskedTo) {
     ASSERT_EQ(plain.replan(map, s, g, {}, seed + 50, term), PlanStatus::kOk);
     ASSERT_EQ(refining.replan(map, s, g, {}, seed + 50, term), PlanStatus::kOk);
     EXPECT_EQ(plain.stats().refine_rounds, 0) << seed;
+    EXPECT_EQ(plain.stats().grid_path, 0) << seed;
     EXPECT_LE(refining.stats().refine_rounds, 1) << seed;
-    refined += refining.stats().refine_rounds;
+    // Refinement: the grid path first, a round only when that leaves the path unvouched.
+    refined += refining.stats().refine_rounds + (refining.stats().grid_path > 0 ? 1 : 0);
     EXPECT_LE(refining.stats().smoothed_length_m, plain.stats().smoothed_length_m + 1e-9) << seed;
   }
   EXPECT_GT(refined, 0);  // the detours happen, and the option acts on them
+}
+
+TEST(LengthBound, ShortestPathResumesTheTightenedSearchAndIsFreeOnTheMap) {
+  // The grid path of LengthBound::shortest_path: every segment free on the map, its length
+  // the grid distance (>= the bound it leaves, within the 16-move stretch of Theta*), the same
+  // whether it resumes a tighten() of the same ends or searches afresh.
+  std::string err;
+  struct Case {
+    maps::OccupancyGrid grid;
+    double radius_m;
+  };
+  std::vector<Case> cases;
+  cases.push_back({testing::cafe_traversable(&err), 0.32});
+  ASSERT_GT(cases[0].grid.width(), 0) << err;
+  for (const char* name : {"room-64-64-8.map", "random-64-64-10.map"}) {
+    auto g = load_movingai_map(testing::movingai_path(name), 0.05);
+    ASSERT_TRUE(static_cast<bool>(g)) << name;
+    cases.push_back({std::move(*g), 0.0});
+  }
+  std::vector<GridPoint> resumed(20000);
+  std::vector<GridPoint> fresh(20000);
+  for (const auto& c : cases) {
+    const FootprintMap map = make_map(c.grid, c.radius_m);
+    LengthBound bound(LengthBoundOptions{}, c.grid.geometry());
+    ASSERT_TRUE(bound.build(map));
+    std::int32_t best = 1;
+    for (std::int32_t l = 1; l <= map.component_count(); ++l) {
+      if (map.component_cells(l).size() > map.component_cells(best).size()) best = l;
+    }
+    const auto comp = map.component_cells(best);
+    Random rng(11);
+    const int w = c.grid.width();
+    for (int i = 0; i < 25; ++i) {
+      const auto ca = comp[rng.below(static_cast<std::uint32_t>(comp.size()))];
+      const auto cb = comp[rng.below(static_cast<std::uint32_t>(comp.size()))];
+      const GridPoint a{(ca % w) + rng.uniform01(), (ca / w) + rng.uniform01()};
+      const GridPoint b{(cb % w) + rng.uniform01(), (cb / w) + rng.uniform01()};
+      const double theta =
+          grid_search(map, map.to_world(a), map.to_world(b), GridSearchKind::kThetaStar).length_m /
+          map.resolution_m();
+      // Stopped early (a bound just above the straight line), then resumed to the goal.
+      (void)bound.tighten(a, b, distance(a, b) + 1.0);
+      const int n1 = bound.shortest_path(a, b, resumed.data(), static_cast<int>(resumed.size()));
+      const double after = bound.search_bound();
+      // A search between other ends in between: the next one starts afresh.
+      (void)bound.tighten(b, a, 1e30);
+      const int n2 = bound.shortest_path(a, b, fresh.data(), static_cast<int>(fresh.size()));
+      ASSERT_GE(n1, 2) << i;
+      ASSERT_EQ(n1, n2) << i;
+      for (int k = 0; k < n1; ++k) {
+        EXPECT_EQ(resumed[static_cast<std::size_t>(k)], fresh[static_cast<std::size_t>(k)]) << i;
+      }
+      EXPECT_EQ(resumed[0], a);
+      EXPECT_EQ(resumed[static_cast<std::size_t>(n1 - 1)], b);
+      for (int k = 1; k < n1; ++k) {
+        EXPECT_TRUE(map.segment_free(resumed[static_cast<std::size_t>(k - 1)],
+                                     resumed[static_cast<std::size_t>(k)]))
+            << i << " segment " << k;
+      }
+      const double len = polyline_length({resumed.data(), static_cast<std::size_t>(n1)});
+      EXPECT_LE(after, theta + 1e-6) << i;
+      EXPECT_GE(len, after) << i;
+      // Near the any-angle optimum, not within kGridStretch everywhere: next to obstacles the
+      // grid steps around (measured up to 1.09 with the ends' offsets on these maps).
+      EXPECT_LE(len, 1.10 * theta + 2.0) << i;
+      // Too small a buffer: no path rather than a cut one.
+      EXPECT_EQ(bound.shortest_path(a, b, fresh.data(), n1 - 1), 0) << i;
+    }
+  }
+}
+
+TEST(Planner, EveryMovingAiQueryWithinTenPercentOfThetaStar) {
+  // The bench's random far-apart queries on the two maps whose first paths take the wrong
+  // side of obstacles: with the defaults every run is within 1.10 of Theta*; with refinement
+  // rounds alone (no grid path) some stay above, as the bench showed (1.575 and 1.744). Same
+  // seed, same path.
+  for (const char* name : {"random-64-64-10.map", "room-64-64-8.map"}) {
+    auto g = load_movingai_map(testing::movingai_path(name), 0.05);
+    ASSERT_TRUE(static_cast<bool>(g)) << name;
+    const FootprintMap map = make_map(*g, 0.0);
+    const auto queries = testing::random_far_queries(map, 20, 2017);
+    ASSERT_EQ(queries.size(), 20u);
+    GlobalPlanner planner(PlannerOptions{}, g->geometry());
+    PlannerOptions rounds_only;
+    rounds_only.refine_grid_path = false;
+    GlobalPlanner rounds(rounds_only, g->geometry());
+    ASSERT_TRUE(planner.prepare(map));
+    ASSERT_TRUE(rounds.prepare(map));
+    testing::PathValidator validator(*g, 0.0);
+    const Termination term = Termination::iterations(200000);
+    int above_rounds = 0;
+    int grid_kept = 0;
+    double worst = 0.0;
+    for (const auto& q : queries) {
+      const double theta = grid_search(map, q.start, q.goal, GridSearchKind::kThetaStar).length_m;
+      for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+        ASSERT_EQ(planner.solve(map, q.start, q.goal, seed, term), PlanStatus::kOk);
+        const double len = planner.stats().smoothed_length_m;
+        worst = std::max(worst, len / theta);
+        EXPECT_LE(len, 1.10 * theta) << name << " seed " << seed;
+        EXPECT_EQ(validator.check(map, planner.path(), q.start, q.goal), "");
+        grid_kept += planner.stats().grid_path == 2;
+        if (seed == 1) {
+          const std::vector<Point2D> first(planner.path().begin(), planner.path().end());
+          ASSERT_EQ(planner.solve(map, q.start, q.goal, seed, term), PlanStatus::kOk);
+          ASSERT_EQ(planner.path().size(), first.size());
+          for (std::size_t k = 0; k < first.size(); ++k) {
+            EXPECT_EQ(planner.path()[k], first[k]);
+          }
+        }
+        ASSERT_EQ(rounds.solve(map, q.start, q.goal, seed, term), PlanStatus::kOk);
+        EXPECT_EQ(rounds.stats().grid_path, 0);
+        above_rounds += rounds.stats().smoothed_length_m > 1.10 * theta;
+      }
+    }
+    EXPECT_GT(grid_kept, 0) << name;
+    EXPECT_GT(above_rounds, 0) << name << ": rounds alone no longer miss; worst " << worst;
+  }
+}
+
+TEST(Planner, GridPathBlockedByAnOverlayLeavesItToTheRounds) {
+  // A wall with a gap at each end; the bottom way is the short one. An overlay walls off the
+  // bottom gap's approach (a pocket left of it, away from the straight line, so that the
+  // crossing bound still sees the bottom way open): the landmark bound (static map) cannot
+  // vouch for the only path left, the grid path goes through the pocket and is refused, and
+  // the rounds run instead.
+  auto grid = free_grid(40, 40);
+  for (int y = 3; y <= 36; ++y) grid.set(20, y, maps::cell::kOccupied);
+  FootprintMap map = make_map(grid, 0.0);
+  GlobalPlanner planner(PlannerOptions{}, grid.geometry());
+  ASSERT_TRUE(planner.prepare(map));
+  const Point2D s{5.5 * 0.05, 10.5 * 0.05};
+  const Point2D g{35.5 * 0.05, 10.5 * 0.05};
+  const Termination term = Termination::iterations(100000);
+  testing::PathValidator validator(grid, 0.0);
+  const double bottom = grid_search(map, s, g, GridSearchKind::kThetaStar).length_m;
+  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+    ASSERT_EQ(planner.solve(map, s, g, seed, term), PlanStatus::kOk);
+    EXPECT_LE(planner.stats().smoothed_length_m, 1.10 * bottom) << seed;
+    EXPECT_NE(planner.stats().grid_path, 1) << seed;  // not tried, or kept
+  }
+  std::vector<Point2D> pocket;
+  for (int x = 10; x <= 19; ++x) pocket.push_back({(x + 0.5) * 0.05, 3.5 * 0.05});
+  for (int y = 0; y <= 2; ++y) pocket.push_back({10.5 * 0.05, (y + 0.5) * 0.05});
+  map.set_overlay(pocket);
+  ASSERT_EQ(map.component(map.to_grid(s)), map.component(map.to_grid(g)));
+  ASSERT_GT(grid_search(map, s, g, GridSearchKind::kThetaStar).length_m, 1.5 * bottom);
+  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+    ASSERT_EQ(planner.solve(map, s, g, seed, term), PlanStatus::kOk);
+    EXPECT_EQ(planner.stats().grid_path, 1) << seed;
+    EXPECT_EQ(planner.stats().refine_rounds, PlannerOptions{}.refine_rounds) << seed;
+    EXPECT_EQ(validator.check(map, planner.path(), s, g), "") << seed;
+    EXPECT_GT(planner.stats().smoothed_length_m, 1.4 * bottom) << seed;  // over the top
+  }
+}
+
+TEST(CrossingBound, ExactRoundAWallEndAndTheStraightLineWhenFree) {
+  // A wall x in [20, 21), y in [0, 16) cells between a and b at y = 10.5: the way round its
+  // top end passes the corners (20, 16) and (21, 16); the crossing at the middle of the blocked
+  // part must be at least 5.5 cells up (below, the wall reaches the map's edge).
+  auto grid = free_grid(40, 30);
+  for (int y = 0; y < 16; ++y) grid.set(20, y, maps::cell::kOccupied);
+  const FootprintMap map = make_map(grid, 0.0);
+  const GridPoint a{10.5, 10.5};
+  const GridPoint b{30.5, 10.5};
+  const double optimum = 2.0 * std::hypot(9.5, 5.5) + 1.0;
+  const double expected = 2.0 * std::hypot(10.0, 5.5);  // at x = 10 cells from a, r = 5.5
+  EXPECT_NEAR(crossing_bound(map, a, b, 1e9), expected, 1e-9);
+  EXPECT_LE(crossing_bound(map, a, b, 1e9), optimum);
+  // Asked for less: it may stop early, never below what was asked when it can show that.
+  EXPECT_GE(crossing_bound(map, a, b, 21.0), 21.0);
+  // A free line: the straight line, whatever was asked.
+  const GridPoint c{10.5, 20.5};
+  const GridPoint d{30.5, 20.5};
+  EXPECT_DOUBLE_EQ(crossing_bound(map, c, d, 1e9), distance(c, d));
+  // One cell lower the wall no longer blocks the line from c' to d': straight line again.
+  EXPECT_DOUBLE_EQ(crossing_bound(map, {10.5, 16.5}, {30.5, 16.5}, 1e9), 20.0);
+  EXPECT_GT(crossing_bound(map, {10.5, 15.5}, {30.5, 15.5}, 1e9), 20.0);
+}
+
+TEST(CrossingBound, NeverAboveThetaStarOnTheCafeAndMovingAiMaps) {
+  std::string err;
+  struct Case {
+    maps::OccupancyGrid grid;
+    double radius_m;
+  };
+  std::vector<Case> cases;
+  cases.push_back({testing::cafe_traversable(&err), 0.32});
+  ASSERT_GT(cases[0].grid.width(), 0) << err;
+  for (const char* name : {"room-64-64-8.map", "random-64-64-10.map", "maze-32-32-4.map"}) {
+    auto g = load_movingai_map(testing::movingai_path(name), 0.05);
+    ASSERT_TRUE(static_cast<bool>(g)) << name;
+    cases.push_back({std::move(*g), 0.0});
+  }
+  for (const auto& c : cases) {
+    const FootprintMap map = make_map(c.grid, c.radius_m);
+    std::int32_t best = 1;
+    for (std::int32_t l = 1; l <= map.component_count(); ++l) {
+      if (map.component_cells(l).size() > map.component_cells(best).size()) best = l;
+    }
+    const auto comp = map.component_cells(best);
+    Random rng(5);
+    const int w = c.grid.width();
+    int above_straight = 0;
+    for (int i = 0; i < 60; ++i) {
+      const auto ca = comp[rng.below(static_cast<std::uint32_t>(comp.size()))];
+      const auto cb = comp[rng.below(static_cast<std::uint32_t>(comp.size()))];
+      const GridPoint a{(ca % w) + rng.uniform01(), (ca / w) + rng.uniform01()};
+      const GridPoint b{(cb % w) + rng.uniform01(), (cb / w) + rng.uniform01()};
+      const double theta =
+          grid_search(map, map.to_world(a), map.to_world(b), GridSearchKind::kThetaStar).length_m /
+          map.resolution_m();
+      const double cb_full = crossing_bound(map, a, b, 1e9);
+      EXPECT_GE(cb_full, distance(a, b) - 1e-9);
+      EXPECT_LE(cb_full, theta + 1e-6) << i << " on " << c.grid.width() << "x" << c.grid.height();
+      above_straight += cb_full > distance(a, b) + 1e-6;
+    }
+    EXPECT_GT(above_straight, 0);  // it does bound something on every map
+  }
+}
+
+TEST(CrossingBound, PositionsTogetherRoundADiskBeatOnePosition) {
+  // A disk of radius 10 cells between a and b, each 12 cells from its centre: one position
+  // gives the chord over the top (2 sqrt(12² + 10²) = 31.2), all of them together the taut
+  // string over the disk's top, closer to the way round it (Theta*).
+  auto grid = free_grid(60, 60);
+  for (int y = 0; y < 60; ++y) {
+    for (int x = 0; x < 60; ++x) {
+      if (std::hypot(x + 0.5 - 30.0, y + 0.5 - 30.0) <= 10.0) grid.set(x, y, maps::cell::kOccupied);
+    }
+  }
+  const FootprintMap map = make_map(grid, 0.0);
+  const GridPoint a{18.0, 30.0};
+  const GridPoint b{42.0, 30.0};
+  const double theta =
+      grid_search(map, map.to_world(a), map.to_world(b), GridSearchKind::kThetaStar).length_m /
+      map.resolution_m();
+  const double one = crossing_bound(map, a, b, 1e9, 1);
+  const double many = crossing_bound(map, a, b, 1e9, 8);
+  EXPECT_NEAR(one, 2.0 * std::hypot(12.0, 10.0), 0.6);  // the run ends on the cell grid
+  EXPECT_GT(many, one + 1.0);
+  EXPECT_LE(many, theta + 1e-6);
+  // Measured 0.94 of Theta*: 8 positions inscribe a polygon in the arc (one gives 0.89).
+  EXPECT_GE(many, 0.93 * theta);
+  EXPECT_LT(one, 0.90 * theta);
+}
+
+TEST(LengthBound, ShortestPathGivesUpBeyondItsExpansions) {
+  // Round the end of a long wall: the grid path needs a few hundred expansions; with 20 it
+  // is not found (the planner then leaves it to the RRT rounds), with the default it is.
+  auto grid = free_grid(60, 40);
+  for (int y = 0; y < 36; ++y) grid.set(30, y, maps::cell::kOccupied);
+  const FootprintMap map = make_map(grid, 0.0);
+  const GridPoint a{10.5, 5.5};
+  const GridPoint b{50.5, 5.5};
+  std::vector<GridPoint> out(4096);
+  LengthBound few(LengthBoundOptions{.max_path_expansions = 20}, grid.geometry());
+  LengthBound enough(LengthBoundOptions{}, grid.geometry());
+  ASSERT_TRUE(few.build(map));
+  ASSERT_TRUE(enough.build(map));
+  EXPECT_EQ(few.shortest_path(a, b, out.data(), static_cast<int>(out.size())), 0);
+  EXPECT_LE(few.expansions(), 20);
+  const int n = enough.shortest_path(a, b, out.data(), static_cast<int>(out.size()));
+  ASSERT_GE(n, 3);
+  EXPECT_GT(enough.expansions(), 20);
+  EXPECT_LE(enough.expansions(), LengthBoundOptions{}.max_path_expansions);
 }
 
 }  // namespace
