@@ -137,7 +137,7 @@ GridPoint GlobalPlanner::sample() noexcept {
   for (int attempt = 0; attempt < 16; ++attempt) {
     std::int32_t c = sample_cells_[rng_.below(n)];
     if (!narrow_cells_.empty() && options_.narrow_sample_fraction > 0.0 &&
-        rng_.uniform01() < options_.narrow_sample_fraction) {
+        rng_.uniform() < options_.narrow_sample_fraction) {
       // A narrow-passage cell, if it lies in this query's component (an overlay may have
       // blocked it, or it lies elsewhere): otherwise the uniform draw stands.
       const std::int32_t nc =
@@ -146,8 +146,8 @@ GridPoint GlobalPlanner::sample() noexcept {
     }
     const int cx = c % geometry_.width;
     const int cy = c / geometry_.width;
-    const double du = rng_.uniform01();
-    const double dv = rng_.uniform01();
+    const double du = rng_.uniform();
+    const double dv = rng_.uniform();
     p = {cx + du, cy + dv};
     if (informed_cells_ <= 0.0 ||
         distance(p, start_grid_) + distance(p, goal_grid_) <= informed_cells_) {

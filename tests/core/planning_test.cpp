@@ -70,8 +70,8 @@ TEST(Supercover, VisitsExactlyTheCellsTheSegmentTouches) {
   Random rng(7);
   int checked = 0;
   for (int trial = 0; trial < 2000; ++trial) {
-    const GridPoint a{rng.uniform01() * 20.0, rng.uniform01() * 20.0};
-    const GridPoint b{rng.uniform01() * 20.0, rng.uniform01() * 20.0};
+    const GridPoint a{rng.uniform() * 20.0, rng.uniform() * 20.0};
+    const GridPoint b{rng.uniform() * 20.0, rng.uniform() * 20.0};
     std::set<std::pair<int, int>> seen;
     double last_t = -1.0;
     bool monotone = true;
@@ -248,8 +248,8 @@ TEST(FootprintMap, DistanceFieldJumpsGiveTheExactWalksAnswer) {
       Random rng(5 + static_cast<std::uint64_t>(pass));
       int blocked = 0;
       for (int i = 0; i < 20000; ++i) {
-        const GridPoint a{rng.uniform01() * grid.width(), rng.uniform01() * grid.height()};
-        const GridPoint b{rng.uniform01() * grid.width(), rng.uniform01() * grid.height()};
+        const GridPoint a{rng.uniform() * grid.width(), rng.uniform() * grid.height()};
+        const GridPoint b{rng.uniform() * grid.width(), rng.uniform() * grid.height()};
         const double tf = fast.first_blocked(a, b);
         const double te = exact.first_blocked(a, b);
         if (te > 1.0) {
@@ -327,7 +327,7 @@ TEST(FootprintMap, ComponentLabelsMatchAFloodFillReference) {
     auto g = free_grid(53, 37, 1.0);
     for (int y = 0; y < 37; ++y) {
       for (int x = 0; x < 53; ++x) {
-        if (rng.uniform01() < density) g.set(x, y, maps::cell::kOccupied);
+        if (rng.uniform() < density) g.set(x, y, maps::cell::kOccupied);
       }
     }
     const auto m = make_map(g, 0.0);
@@ -411,7 +411,7 @@ TEST(NearestIndex, AgreesWithBruteForce) {
         pts.push_back(p);
         ASSERT_EQ(idx.insert(p), i);
         for (int q = 0; q < 3; ++q) {
-          const GridPoint x{rng.uniform01() * 230.0 - 15.0, rng.uniform01() * 150.0 - 15.0};
+          const GridPoint x{rng.uniform() * 230.0 - 15.0, rng.uniform() * 150.0 - 15.0};
           int best = -1;
           double bd = 1e300;
           for (int k = 0; k <= i; ++k) {
@@ -987,8 +987,8 @@ TEST(LengthBound, NeverAboveTheOptimumAndTightenedCloseToIt) {
     for (int i = 0; i < 40; ++i) {
       const auto ca = comp[rng.below(static_cast<std::uint32_t>(comp.size()))];
       const auto cb = comp[rng.below(static_cast<std::uint32_t>(comp.size()))];
-      const GridPoint a{(ca % w) + rng.uniform01(), (ca / w) + rng.uniform01()};
-      const GridPoint b{(cb % w) + rng.uniform01(), (cb / w) + rng.uniform01()};
+      const GridPoint a{(ca % w) + rng.uniform(), (ca / w) + rng.uniform()};
+      const GridPoint b{(cb % w) + rng.uniform(), (cb / w) + rng.uniform()};
       const auto ref =
           grid_search(map, map.to_world(a), map.to_world(b), GridSearchKind::kThetaStar);
       ASSERT_TRUE(ref.found);
@@ -1292,8 +1292,8 @@ TEST(LengthBound, ShortestPathResumesTheTightenedSearchAndIsFreeOnTheMap) {
     for (int i = 0; i < 25; ++i) {
       const auto ca = comp[rng.below(static_cast<std::uint32_t>(comp.size()))];
       const auto cb = comp[rng.below(static_cast<std::uint32_t>(comp.size()))];
-      const GridPoint a{(ca % w) + rng.uniform01(), (ca / w) + rng.uniform01()};
-      const GridPoint b{(cb % w) + rng.uniform01(), (cb / w) + rng.uniform01()};
+      const GridPoint a{(ca % w) + rng.uniform(), (ca / w) + rng.uniform()};
+      const GridPoint b{(cb % w) + rng.uniform(), (cb / w) + rng.uniform()};
       const double theta =
           grid_search(map, map.to_world(a), map.to_world(b), GridSearchKind::kThetaStar).length_m /
           map.resolution_m();
@@ -1464,8 +1464,8 @@ TEST(CrossingBound, NeverAboveThetaStarOnTheCafeAndMovingAiMaps) {
     for (int i = 0; i < 60; ++i) {
       const auto ca = comp[rng.below(static_cast<std::uint32_t>(comp.size()))];
       const auto cb = comp[rng.below(static_cast<std::uint32_t>(comp.size()))];
-      const GridPoint a{(ca % w) + rng.uniform01(), (ca / w) + rng.uniform01()};
-      const GridPoint b{(cb % w) + rng.uniform01(), (cb / w) + rng.uniform01()};
+      const GridPoint a{(ca % w) + rng.uniform(), (ca / w) + rng.uniform()};
+      const GridPoint b{(cb % w) + rng.uniform(), (cb / w) + rng.uniform()};
       const double theta =
           grid_search(map, map.to_world(a), map.to_world(b), GridSearchKind::kThetaStar).length_m /
           map.resolution_m();
