@@ -34,3 +34,8 @@ endif()
 incline_bench(NAME controller_nav_seeds_bench
               SOURCES ${PROJECT_SOURCE_DIR}/tests/bench/nav_seeds_bench.cpp
               LIBS incline_core_controller incline_rt_alloc_hook)
+
+# The plan worker's anytime improvement (margin, deferral, preemption across threads).
+incline_test(NAME core_controller_plan_worker_test
+             SOURCES ${PROJECT_SOURCE_DIR}/tests/core/controller_plan_worker_test.cpp
+             LIBS incline_core_controller)

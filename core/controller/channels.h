@@ -4,6 +4,7 @@
 //
 //   control → map/plan   PlanRequestMsg (SpscQueue): the navigator's request, and for a
 //                        replan the obstacle points the local costmap sees
+//                        plan_preempt (atomic flag): a request is queued, stop improving
 //                        ScanMsg (SpscQueue, mapping mode): a scan and the odometry at its time
 //   map/plan → control   PathMsg (Mailbox): the newest global path, named by path_id
 //                        PlanResult (SpscQueue): the answer, echoing the request id
@@ -18,6 +19,7 @@
 // Capacities come from ChannelOptions (sized once, at start-up).
 
 #include <array>
+#include <atomic>
 #include <cstddef>
 #include <cstdint>
 
@@ -144,6 +146,10 @@ struct Channels {
         telemetry(o.telemetry_queue_capacity) {}
 
   rt::SpscQueue<PlanRequestMsg> plan_requests;
+  /// Raised by the control thread after it pushes a first plan or a replan request: the plan
+  /// worker's anytime improvement (PlanRequest::improve) yields to it at once (the planner's
+  /// cancel flag). Lowered by the worker when an improvement starts.
+  std::atomic<bool> plan_preempt{false};
   rt::SpscQueue<navigator::PlanResult> plan_results;
   rt::Mailbox<PathMsg> path;
   rt::SpscQueue<service::ControlCommand> commands;

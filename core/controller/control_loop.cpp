@@ -387,10 +387,14 @@ void ControlLoop::stage_navigator(const rt::CycleInfo&) noexcept {
     ++counters_.plan_requests;
     log(now_ns_, LogKind::kPlanRequest, msg.request.id, msg.request.use_local_obstacles ? 1 : 0,
         msg.obstacle_count);
+    const bool improve = msg.request.improve;
     if (!ch_.plan_requests.try_push(std::move(msg))) {
       // The navigator re-sends an unanswered request after plan_result_timeout_s.
       ++counters_.plan_requests_dropped;
       log(now_ns_, LogKind::kQueueFull, 1);
+    } else if (!improve) {
+      // A path the robot waits for: an improvement under way yields to it.
+      ch_.plan_preempt.store(true, std::memory_order_release);
     }
   }
 }

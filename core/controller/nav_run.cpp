@@ -288,7 +288,17 @@ Expected<NavRunResult> run_navigation(const drivers::sim::Task& task, const MapB
   if (opt.log) {
     // The planner's side of every request (the control loop logged the requests).
     for (const auto& p : res.plans) {
-      char line[200];
+      char line[240];
+      if (p.improve) {
+        (void)std::snprintf(line, sizeof line,
+                            "    plan %u (improve): %s (%s: %.2f m against %.2f m left) in %.2f "
+                            "ms (CPU %.2f ms), %lld iterations, %u obstacle points",
+                            p.request_id, to_string(p.verdict), planning::to_string(p.status),
+                            p.length_m, p.remaining_m, p.time_ms, p.cpu_ms,
+                            static_cast<long long>(p.iterations), p.obstacle_points);
+        opt.log(line);
+        continue;
+      }
       (void)std::snprintf(line, sizeof line,
                           "    plan %u%s: %s in %.2f ms (CPU %.2f ms: overlay %.2f, search %.2f, "
                           "smoothing %.2f), %lld iterations, %u obstacle points",
@@ -385,7 +395,18 @@ Expected<NavRunResult> run_navigation(const drivers::sim::Task& task, const MapB
   std::vector<double> all_ms;
   std::vector<double> replan_ms;
   std::vector<double> first_ms;
+  // Anytime improvements are not plans the robot waits for: counted apart (the latency
+  // figures are the first plans' and the replans').
+  std::size_t improvements = 0;
+  std::size_t improvements_taken = 0;
+  double improve_cpu_max_ms = 0.0;
   for (const auto& p : res.plans) {
+    if (p.improve) {
+      ++improvements;
+      improvements_taken += p.verdict == ImproveVerdict::kTaken ? 1 : 0;
+      improve_cpu_max_ms = std::max(improve_cpu_max_ms, p.cpu_ms);
+      continue;
+    }
     all_ms.push_back(p.time_ms);
     (p.replan ? replan_ms : first_ms).push_back(p.time_ms);
   }
@@ -489,6 +510,9 @@ Expected<NavRunResult> run_navigation(const drivers::sim::Task& task, const MapB
   res.json["planning"]["replan_max_ms"] =
       replan_ms.empty() ? 0.0 : *std::max_element(replan_ms.begin(), replan_ms.end());
   res.json["planning"]["p99_ms"] = percentile(all_ms, 0.99);
+  res.json["planning"]["improvements"] = improvements;
+  res.json["planning"]["improvements_taken"] = improvements_taken;
+  res.json["planning"]["improve_cpu_max_ms"] = improve_cpu_max_ms;
   res.json["localization"]["samples"] = n_track;
   res.json["rt"]["mode"] = opt.realtime ? "realtime" : "lockstep";
   res.json["rt"]["alloc_guard"] = rt::AllocCounter::hook_installed();

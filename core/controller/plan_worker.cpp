@@ -1,8 +1,10 @@
 #include "core/controller/plan_worker.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <ctime>
+#include <limits>
 
 namespace incline::core::controller {
 namespace {
@@ -41,9 +43,31 @@ std::uint64_t mix(std::uint64_t seed, std::uint32_t id) noexcept {
 
 }  // namespace
 
+const char* to_string(ImproveVerdict v) noexcept {
+  switch (v) {
+    case ImproveVerdict::kNone:
+      return "none";
+    case ImproveVerdict::kTaken:
+      return "taken";
+    case ImproveVerdict::kNotShorter:
+      return "not_shorter";
+    case ImproveVerdict::kNotFound:
+      return "not_found";
+    case ImproveVerdict::kPreempted:
+      return "preempted";
+    case ImproveVerdict::kDeferred:
+      return "deferred";
+    case ImproveVerdict::kStalePath:
+      return "stale_path";
+  }
+  return "unknown";
+}
+
 PlanWorker::PlanWorker(const ControllerOptions& options, const maps::OccupancyGrid&,
                        Channels& channels, const PlanWorkerOptions& worker)
-    : o_(options), w_(worker), ch_(channels), map_(options.footprint) {}
+    : o_(options), w_(worker), ch_(channels), map_(options.footprint) {
+  current_path_.reserve(kMaxPathPoints);
+}
 
 Expected<std::unique_ptr<PlanWorker>> PlanWorker::create(const ControllerOptions& options,
                                                          const maps::OccupancyGrid& traversable,
@@ -54,10 +78,19 @@ Expected<std::unique_ptr<PlanWorker>> PlanWorker::create(const ControllerOptions
   if (s != planning::MapStatus::kOk) {
     return Error{std::string("traversable map unusable for planning: ") + planning::to_string(s)};
   }
-  w->planner_ = std::make_unique<planning::GlobalPlanner>(options.planner, traversable.geometry());
-  // The landmark bound once per static map: without it refinement tests paths against the
-  // straight line and refines round every table (overlays keep the bound valid).
-  (void)w->planner_->prepare(w->map_);
+  if (!std::isfinite(worker.improve.min_gain_m) || worker.improve.min_gain_m < 0.0 ||
+      !std::isfinite(worker.improve.min_gain_fraction) || worker.improve.min_gain_fraction < 0.0 ||
+      worker.improve.min_gain_fraction >= 1.0 || !std::isfinite(worker.improve.defer_radius_m) ||
+      worker.improve.defer_radius_m < 0.0) {
+    return Error{std::string("plan worker: improve.min_gain_m and defer_radius_m must be >= 0, "
+                             "min_gain_fraction in [0, 1)")};
+  }
+  for (auto& p : w->planners_) {
+    p = std::make_unique<planning::GlobalPlanner>(options.planner, traversable.geometry());
+    // The landmark bound once per static map: without it refinement tests paths against the
+    // straight line and refines round every table (overlays keep the bound valid).
+    (void)p->prepare(w->map_);
+  }
   w->msg_ = std::make_unique<PlanRequestMsg>();
   return w;
 }
@@ -98,28 +131,108 @@ bool PlanWorker::snap_to_free(Point2D& p, double radius_m) const noexcept {
   return found;
 }
 
-void PlanWorker::answer(const PlanRequestMsg& msg) {
-  const auto& req = msg.request;
-  PlanRecord rec;
-  rec.request_id = req.id;
-  rec.replan = req.use_local_obstacles;
-  rec.stamp_ns = req.stamp_ns;
-  rec.obstacle_points = msg.obstacle_count;
-  Point2D goal{req.goal.x_m, req.goal.y_m};
-  Point2D start{req.start.x_m, req.start.y_m};
+double PlanWorker::apply_obstacles(const PlanRequestMsg& msg) {
   const auto t0 = std::chrono::steady_clock::now();
-  const double cpu0 = thread_cpu_ms();
-  double overlay_ms = 0.0;
-  if (req.use_local_obstacles) {
+  if (msg.request.use_local_obstacles) {
     map_.set_overlay(std::span<const Point2D>(msg.obstacles.data(), msg.obstacle_count));
     overlay_set_ = msg.obstacle_count > 0;
-    overlay_ms =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   } else if (overlay_set_) {
     map_.clear_overlay();
     overlay_set_ = false;
   }
-  const std::uint64_t seed = mix(o_.seed, req.id);
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+double PlanWorker::remaining_length(const Point2D& p) const noexcept {
+  const std::size_t n = current_path_.size();
+  if (n == 0) return 0.0;
+  if (n == 1) return std::hypot(p.x_m - current_path_[0].x_m, p.y_m - current_path_[0].y_m);
+  // The nearest point over all segments, then the way along the path from it to the goal.
+  double best_d2 = std::numeric_limits<double>::infinity();
+  std::size_t best_i = 0;
+  double best_t = 0.0;
+  for (std::size_t i = 0; i + 1 < n; ++i) {
+    const Point2D& a = current_path_[i];
+    const Point2D& b = current_path_[i + 1];
+    const double dx = b.x_m - a.x_m;
+    const double dy = b.y_m - a.y_m;
+    const double l2 = dx * dx + dy * dy;
+    double t = l2 > 0.0 ? ((p.x_m - a.x_m) * dx + (p.y_m - a.y_m) * dy) / l2 : 0.0;
+    t = std::clamp(t, 0.0, 1.0);
+    const double qx = a.x_m + t * dx - p.x_m;
+    const double qy = a.y_m + t * dy - p.y_m;
+    const double d2 = qx * qx + qy * qy;
+    if (d2 < best_d2) {
+      best_d2 = d2;
+      best_i = i;
+      best_t = t;
+    }
+  }
+  const Point2D& a = current_path_[best_i];
+  const Point2D& b = current_path_[best_i + 1];
+  double len = std::sqrt(best_d2) + (1.0 - best_t) * std::hypot(b.x_m - a.x_m, b.y_m - a.y_m);
+  for (std::size_t i = best_i + 1; i + 1 < n; ++i) {
+    len += std::hypot(current_path_[i + 1].x_m - current_path_[i].x_m,
+                      current_path_[i + 1].y_m - current_path_[i].y_m);
+  }
+  return len;
+}
+
+std::uint32_t PlanWorker::publish(std::uint32_t request_id, const Point2D* lead,
+                                  std::span<const Point2D> path, PlanRecord& rec) {
+  PathMsg& out = ch_.path.write_buffer();
+  out.path_id = next_path_id_++;
+  out.request_id = request_id;
+  out.count = 0;
+  if (lead != nullptr && out.count < kMaxPathPoints) out.points[out.count++] = *lead;
+  for (const auto& p : path) {
+    if (out.count >= kMaxPathPoints) break;
+    out.points[out.count++] = p;
+  }
+  current_path_.assign(out.points.begin(), out.points.begin() + out.count);
+  current_path_id_ = out.path_id;
+  rec.path = current_path_;
+  rec.path_id = out.path_id;
+  ch_.path.publish();
+  return rec.path_id;
+}
+
+void PlanWorker::improve(const PlanRequestMsg& msg, Point2D start, Point2D goal,
+                         std::uint64_t seed, PlanRecord& rec,
+                         navigator::PlanResult& result) {
+  const auto& req = msg.request;
+  rec.improve = true;
+  result.status = navigator::PlanStatus::kOk;  // path_id 0: keep the current path
+  // Lowered first, then the queue looked at: a request pushed before this is in the queue,
+  // one pushed after raises the flag again, which cancels the search.
+  ch_.plan_preempt.store(false, std::memory_order_seq_cst);
+  if (ch_.plan_requests.size_approx() > 0) {
+    rec.verdict = ImproveVerdict::kPreempted;
+    return;
+  }
+  if (req.current_path_id == 0 || req.current_path_id != current_path_id_) {
+    rec.verdict = ImproveVerdict::kStalePath;
+    return;
+  }
+  rec.overlay_ms = apply_obstacles(msg);
+  rec.remaining_m = remaining_length(start);
+  // An obstacle point on a cell the static map has free for the footprint is a new one (a
+  // person, a chair); the costmap also sees the tables and walls, which do not count.
+  if (w_.improve.defer_radius_m > 0.0) {
+    const double r2 = w_.improve.defer_radius_m * w_.improve.defer_radius_m;
+    const auto& g = map_.geometry();
+    for (std::uint32_t i = 0; i < msg.obstacle_count; ++i) {
+      const Point2D& q = msg.obstacles[i];
+      const double d2 = (q.x_m - start.x_m) * (q.x_m - start.x_m) +
+                        (q.y_m - start.y_m) * (q.y_m - start.y_m);
+      if (d2 > r2) continue;
+      const auto c = g.world_to_cell(q.x_m, q.y_m);
+      if (map_.static_cell_free(c.x, c.y)) {
+        rec.verdict = ImproveVerdict::kDeferred;
+        return;
+      }
+    }
+  }
   const auto cls = map_.classify(start);
   if (cls == planning::PointValidity::kTooClose || cls == planning::PointValidity::kOccupied) {
     rec.start_snapped = snap_to_free(start, o_.start_snap_radius_m);
@@ -127,16 +240,86 @@ void PlanWorker::answer(const PlanRequestMsg& msg) {
   if (map_.classify(goal) == planning::PointValidity::kTooClose) {
     rec.goal_snapped = snap_to_free(goal, o_.goal_snap_fraction * req.goal_tolerance_xy_m);
   }
+  planning::GlobalPlanner& planner = *planners_[1 - current_];
+  planning::Termination term = o_.termination;
+  term.cancel = &ch_.plan_preempt;
+  // A fresh search with refinement (solve(), not replan(): no old path, refine_rounds).
+  const planning::PlanStatus s = planner.solve(map_, start, goal, seed, term);
+  rec.status = s;
+  const auto& st = planner.stats();
+  rec.solve_ms = st.solve_ms;
+  rec.smooth_ms = st.smooth_ms;
+  rec.iterations = st.iterations;
+  rec.length_m = st.smoothed_length_m;
+  rec.raw_length_m = st.raw_length_m;
+  if (s == planning::PlanStatus::kCancelled) {
+    rec.verdict = ImproveVerdict::kPreempted;
+    return;
+  }
+  if (s != planning::PlanStatus::kOk) {
+    rec.verdict = ImproveVerdict::kNotFound;
+    return;
+  }
+  const Point2D lead{req.start.x_m, req.start.y_m};
+  const double length = st.smoothed_length_m +
+                        (rec.start_snapped ? std::hypot(start.x_m - lead.x_m,
+                                                        start.y_m - lead.y_m)
+                                           : 0.0);
+  const double gain =
+      std::max(w_.improve.min_gain_m, w_.improve.min_gain_fraction * rec.remaining_m);
+  if (!(length <= rec.remaining_m - gain)) {
+    rec.verdict = ImproveVerdict::kNotShorter;
+    rec.length_m = length;
+    return;
+  }
+  rec.length_m = length;
+  rec.verdict = ImproveVerdict::kTaken;
+  result.path_id = publish(req.id, rec.start_snapped ? &lead : nullptr, planner.path(), rec);
+  current_ = 1 - current_;  // its replans now start from the path the robot follows
+}
+
+void PlanWorker::answer(const PlanRequestMsg& msg) {
+  const auto& req = msg.request;
+  PlanRecord rec;
+  rec.request_id = req.id;
+  rec.replan = req.use_local_obstacles && !req.improve;
+  rec.stamp_ns = req.stamp_ns;
+  rec.obstacle_points = msg.obstacle_count;
+  Point2D goal{req.goal.x_m, req.goal.y_m};
+  Point2D start{req.start.x_m, req.start.y_m};
+  const auto t0 = std::chrono::steady_clock::now();
+  const double cpu0 = thread_cpu_ms();
+  const std::uint64_t seed = mix(o_.seed, req.id);
+  navigator::PlanResult result;
+  result.request_id = req.id;
+  if (req.improve) {
+    improve(msg, start, goal, seed, rec, result);
+    rec.time_ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    rec.cpu_ms = thread_cpu_ms() - cpu0;
+    if (!ch_.plan_results.try_push(result)) ++results_dropped_;
+    records_.push_back(std::move(rec));
+    return;
+  }
+  const double overlay_ms = apply_obstacles(msg);
+  const auto cls = map_.classify(start);
+  if (cls == planning::PointValidity::kTooClose || cls == planning::PointValidity::kOccupied) {
+    rec.start_snapped = snap_to_free(start, o_.start_snap_radius_m);
+  }
+  if (map_.classify(goal) == planning::PointValidity::kTooClose) {
+    rec.goal_snapped = snap_to_free(goal, o_.goal_snap_fraction * req.goal_tolerance_xy_m);
+  }
+  planning::GlobalPlanner& planner = replanner();
   // A replan goes through replan() (the overlay is laid already): to the same goal it may add
   // the still-free parts of the last path to the trees (PlannerOptions::replan_reuse_path).
   planning::PlanStatus s = req.use_local_obstacles
-                               ? planner_->replan(map_, start, goal, seed, o_.termination)
-                               : planner_->solve(map_, start, goal, seed, o_.termination);
+                               ? planner.replan(map_, start, goal, seed, o_.termination)
+                               : planner.solve(map_, start, goal, seed, o_.termination);
   const auto t1 = std::chrono::steady_clock::now();
   rec.status = s;
   rec.time_ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
   rec.cpu_ms = thread_cpu_ms() - cpu0;
-  const auto& st = planner_->stats();
+  const auto& st = planner.stats();
   rec.solve_ms = st.solve_ms;
   rec.smooth_ms = st.smooth_ms;
   rec.overlay_ms = overlay_ms;
@@ -144,31 +327,15 @@ void PlanWorker::answer(const PlanRequestMsg& msg) {
   rec.length_m = st.smoothed_length_m;
   rec.raw_length_m = st.raw_length_m;
 
-  navigator::PlanResult result;
-  result.request_id = req.id;
   result.status = to_nav(s);
   if (s == planning::PlanStatus::kOk) {
-    const auto path = planner_->path();
-    PathMsg& out = ch_.path.write_buffer();
-    out.path_id = next_path_id_++;
-    out.request_id = req.id;
-    out.count = 0;
-    if (rec.start_snapped && out.count < kMaxPathPoints) {
-      out.points[out.count++] = {req.start.x_m, req.start.y_m};
-    }
-    for (const auto& p : path) {
-      if (out.count >= kMaxPathPoints) break;
-      out.points[out.count++] = p;
-    }
-    rec.path.assign(out.points.begin(), out.points.begin() + out.count);
-    rec.path_id = out.path_id;
-    result.path_id = out.path_id;
-    ch_.path.publish();
+    const Point2D lead{req.start.x_m, req.start.y_m};
+    result.path_id = publish(req.id, rec.start_snapped ? &lead : nullptr, planner.path(), rec);
   }
   if (records_.size() < w_.max_tree_records) {
     for (int t = 0; t < 2; ++t) {
-      const auto pts = planner_->tree_points(t);
-      const auto par = planner_->tree_parents(t);
+      const auto pts = planner.tree_points(t);
+      const auto par = planner.tree_parents(t);
       for (std::size_t i = 0; i < pts.size() && i < par.size(); ++i) {
         if (par[i] < 0) continue;
         rec.tree_segments[t].emplace_back(map_.to_world(pts[i]),

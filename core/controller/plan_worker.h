@@ -10,6 +10,17 @@
 // simulated time in every run (the next cycle sees the result). Plans draw their samples from
 // seed ⊕ request id, so both modes plan the same path for the same request.
 //
+// Anytime improvement (PlanRequest::improve, sent by the navigator while it follows a replanned
+// path): the fast replan stays as it was (latency first: no refinement, the old path's chains);
+// the improvement is a fresh search with refinement (PlannerOptions::refine_rounds) from the
+// robot's current pose, with the obstacles the costmap sees now, to the same goal. Its path is
+// handed over only when it is clearly shorter than what is left of the current path
+// (ImproveOptions::min_gain_m / min_gain_fraction), and not while a new obstacle is close to the
+// robot (defer_radius_m: the band is manoeuvring round it). It runs on a second planner, so the
+// replanning planner keeps the path the robot follows for its next replan; when an improvement
+// is taken the two swap roles. It yields to any other request: none may be queued when it
+// starts, and the control thread's Channels::plan_preempt cancels it mid-search.
+//
 // Not real-time safe as a whole (it records statistics in growing vectors), though the planner
 // itself does not allocate per query.
 
@@ -26,10 +37,25 @@
 namespace incline::core::controller {
 
 /// One answered request, for the run report and the picture.
+/// What an improvement request came to.
+enum class ImproveVerdict : std::uint8_t {
+  kNone,         ///< not an improvement request
+  kTaken,        ///< a clearly shorter path: handed over (PlanRecord::path_id)
+  kNotShorter,   ///< found, but not shorter by the margin: the current path stays
+  kNotFound,     ///< the search failed (invalid start, timeout, unreachable with the obstacles)
+  kPreempted,    ///< another request was queued, or came in during the search
+  kDeferred,     ///< a new obstacle is within defer_radius_m of the robot: not now
+  kStalePath,    ///< the request named a path this worker did not hand out last
+};
+[[nodiscard]] const char* to_string(ImproveVerdict v) noexcept;
+
 struct PlanRecord {
   std::uint32_t request_id = 0;
   std::uint32_t path_id = 0;
-  bool replan = false;
+  bool replan = false;  ///< a replan (the robot waits for it); improvements are not replans
+  bool improve = false;
+  ImproveVerdict verdict = ImproveVerdict::kNone;
+  double remaining_m = 0.0;  ///< improvements: what is left of the current path from the robot
   std::int64_t stamp_ns = 0;  ///< the request's control-cycle time
   planning::PlanStatus status = planning::PlanStatus::kOk;
   double time_ms = 0.0;  ///< overlay + search + smoothing, wall time on this thread
@@ -49,8 +75,19 @@ struct PlanRecord {
   std::vector<std::pair<Point2D, Point2D>> tree_segments[2];
 };
 
+struct ImproveOptions {
+  /// A path is taken only when it is shorter than the rest of the current one by at least the
+  /// larger of these (hysteresis: a path a few centimetres shorter is not worth a switch).
+  double min_gain_m = 0.5;
+  double min_gain_fraction = 0.05;
+  /// No switch while an obstacle the static map does not have (a person) is this close to
+  /// the robot: the band is manoeuvring round it. 0: never deferred.
+  double defer_radius_m = 0.8;
+};
+
 struct PlanWorkerOptions {
   std::size_t max_tree_records = 16;
+  ImproveOptions improve{};
 };
 
 class PlanWorker {
@@ -75,6 +112,17 @@ class PlanWorker {
   PlanWorker(const ControllerOptions& options, const maps::OccupancyGrid& traversable,
              Channels& channels, const PlanWorkerOptions& worker);
   void answer(const PlanRequestMsg& msg);
+  /// An improvement request: fills `rec`, publishes a path when one is taken.
+  void improve(const PlanRequestMsg& msg, Point2D start, Point2D goal, std::uint64_t seed,
+               PlanRecord& rec, navigator::PlanResult& result);
+  /// Lays the request's obstacles (replans, improvements) or clears them (first plans).
+  double apply_obstacles(const PlanRequestMsg& msg);
+  /// The current path's length from the point on it nearest to `p` (plus the way there).
+  [[nodiscard]] double remaining_length(const Point2D& p) const noexcept;
+  /// Publishes `path` (after `lead` when given) in the path mailbox; returns its id.
+  std::uint32_t publish(std::uint32_t request_id, const Point2D* lead,
+                        std::span<const Point2D> path, PlanRecord& rec);
+  [[nodiscard]] planning::GlobalPlanner& replanner() noexcept { return *planners_[current_]; }
   /// Moves `p` to the nearest cell where the planning footprint fits, within radius_m. False
   /// (and `p` unchanged) when there is none.
   bool snap_to_free(Point2D& p, double radius_m) const noexcept;
@@ -83,7 +131,12 @@ class PlanWorker {
   PlanWorkerOptions w_;
   Channels& ch_;
   planning::FootprintMap map_;
-  std::unique_ptr<planning::GlobalPlanner> planner_;
+  // Two planners with the same options: planners_[current_] made the path the robot follows
+  // (its replans reuse that path), the other answers improvements; a taken improvement swaps.
+  std::unique_ptr<planning::GlobalPlanner> planners_[2];
+  int current_ = 0;
+  std::vector<Point2D> current_path_;  // the last path handed out (kMaxPathPoints reserved)
+  std::uint32_t current_path_id_ = 0;
   std::unique_ptr<PlanRequestMsg> msg_;
   bool overlay_set_ = false;
   std::uint32_t next_path_id_ = 1;

@@ -50,6 +50,8 @@ const char* check_options(const NavigatorOptions& o) noexcept {
   if (!pos(o.blocked_timeout_s)) return "blocked_timeout_s must be > 0";
   if (o.max_replans_per_goal < 0) return "max_replans_per_goal must be >= 0";
   if (!pos(o.fault_timeout_s)) return "fault_timeout_s must be > 0";
+  if (o.improve_max_attempts < 0) return "improve_max_attempts must be >= 0";
+  if (!pos(o.improve_interval_s)) return "improve_interval_s must be > 0";
   return nullptr;
 }
 
@@ -100,6 +102,9 @@ void Navigator::cancel(std::int64_t now_ns) noexcept {
 }
 
 void Navigator::enter(MissionState s, Reason r, std::int64_t now_ns) noexcept {
+  // Improvements belong to the replanned path being followed; any other state ends them (a
+  // result still on its way is then stale).
+  if (s != MissionState::kFollowing) arm_improvement(false, now_ns);
   status_.state = s;
   status_.reason = r;
   status_.state_since_ns = now_ns;
@@ -108,6 +113,8 @@ void Navigator::enter(MissionState s, Reason r, std::int64_t now_ns) noexcept {
 void Navigator::reset_goal_counters() noexcept {
   status_.replans = 0;
   status_.recoveries = 0;
+  status_.improve_requests = 0;
+  status_.improvements = 0;
   status_.path_id = 0;
   outstanding_id_ = 0;
   plan_attempts_ = 0;
@@ -251,7 +258,8 @@ NavigatorOutput Navigator::step(const NavigatorInput& in) noexcept {
   // A result nobody waits for any more (after a timeout, a cancel, a recovery) is dropped.
   NavigatorInput input = in;
   if (input.has_plan_result &&
-      (outstanding_id_ == 0 || input.plan_result.request_id != outstanding_id_)) {
+      (outstanding_id_ == 0 || input.plan_result.request_id != outstanding_id_) &&
+      (improve_id_ == 0 || input.plan_result.request_id != improve_id_)) {
     ++status_.stale_results;
     input.has_plan_result = false;
   }
@@ -412,11 +420,58 @@ void Navigator::enter_replanning(Reason r, const NavigatorInput& in,
   if (in.now_ns >= retry_at_ns_) request_plan(true, in, out);
 }
 
+void Navigator::arm_improvement(bool on, std::int64_t now_ns) noexcept {
+  improve_armed_ = on && options_.improve_max_attempts > 0;
+  improve_attempts_ = 0;
+  improve_id_ = 0;
+  improve_at_ns_ = now_ns + to_ns(options_.improve_interval_s);
+}
+
+void Navigator::request_improvement(const NavigatorInput& in, NavigatorOutput& out) noexcept {
+  // Not an outstanding request: it does not count towards the replan interval, and a replan
+  // needed meanwhile is sent at once (the improvement's answer is then stale).
+  const std::uint32_t id = next_request_id_++;
+  if (next_request_id_ == 0) next_request_id_ = 1;
+  out.has_plan_request = true;
+  out.plan_request = PlanRequest{id,
+                                 in.localization.pose,
+                                 status_.goal.pose,
+                                 status_.goal.tolerance_xy_m,
+                                 true,
+                                 in.now_ns,
+                                 true,
+                                 status_.path_id};
+  improve_id_ = id;
+  improve_since_ns_ = in.now_ns;
+  ++improve_attempts_;
+  improve_at_ns_ = in.now_ns + to_ns(options_.improve_interval_s);
+  ++status_.plan_requests;
+  ++status_.improve_requests;
+}
+
 void Navigator::step_following(const NavigatorInput& in, NavigatorOutput& out) noexcept {
   out.command = LocalCommand::kFollow;
   out.path_id = status_.path_id;
   const bool current = in.local.path_id == 0 || in.local.path_id == status_.path_id;
   const LocalStatus ls = current ? in.local.status : LocalStatus::kFollowing;
+
+  // While following, the only result awaited is an improvement's (step() dropped the rest).
+  if (in.has_plan_result) {
+    improve_id_ = 0;
+    if (in.plan_result.status == PlanStatus::kOk && in.plan_result.path_id != 0 &&
+        ls == LocalStatus::kFollowing) {
+      // Switch without stopping: the band takes the new path from the robot's pose. No more
+      // improvements for this replan (one switch: the sides cannot alternate).
+      status_.path_id = in.plan_result.path_id;
+      out.path_id = status_.path_id;
+      ++status_.improvements;
+      improve_armed_ = false;
+      return;
+    }
+  } else if (improve_id_ != 0 &&
+             in.now_ns - improve_since_ns_ >= to_ns(options_.plan_result_timeout_s)) {
+    improve_id_ = 0;  // unanswered (a full queue): the next attempt may go
+  }
 
   if (ls == LocalStatus::kGoalReached) {
     if (within_tolerance(in.localization.pose)) {
@@ -441,7 +496,14 @@ void Navigator::step_following(const NavigatorInput& in, NavigatorOutput& out) n
     enter_replanning(Reason::kBandBroken, in, out);
     return;
   }
-  if (in.path_invalidated) enter_replanning(Reason::kPathOffMap, in, out);
+  if (in.path_invalidated) {
+    enter_replanning(Reason::kPathOffMap, in, out);
+    return;
+  }
+  if (improve_armed_ && improve_id_ == 0 && ls == LocalStatus::kFollowing &&
+      improve_attempts_ < options_.improve_max_attempts && in.now_ns >= improve_at_ns_) {
+    request_improvement(in, out);
+  }
 }
 
 void Navigator::step_replanning(const NavigatorInput& in, NavigatorOutput& out) noexcept {
@@ -452,6 +514,7 @@ void Navigator::step_replanning(const NavigatorInput& in, NavigatorOutput& out) 
     if (in.plan_result.status == PlanStatus::kOk) {
       status_.path_id = in.plan_result.path_id;
       enter(MissionState::kFollowing, Reason::kNone, now);
+      arm_improvement(true, now);  // the fast path may be improved once it is under way
       out.command = LocalCommand::kFollow;
       out.path_id = status_.path_id;
       return;

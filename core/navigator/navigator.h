@@ -16,6 +16,14 @@
 //                     │ timeout / too many   lost / relocalized     │ blocked too long
 //                     └──────────── recovering ◄── (any active) ────┘──► failed (blocked)
 //
+// Anytime improvement: the fast replan's path is followed at once (latency first); then, while
+// following it, the navigator asks the map/plan thread every improve_interval_s for a better
+// path to the same goal from the current pose with the current obstacles (PlanRequest::improve,
+// at most improve_max_attempts per replan). The answer carries a path only when the worker
+// found one clearly shorter than what is left of the current one; the navigator then switches
+// to it without stopping, and asks no more until the next replan (hysteresis: one switch per
+// replan, so no oscillation between the sides of an obstacle). An improvement never holds up a
+// replan: it is dropped when one is needed, and the worker yields to any queued request.
 // The per-goal time limit and a safety stop held too long fail any active state.
 
 #include <cstddef>
@@ -77,13 +85,18 @@ struct PlanRequest {
   /// so an unreachable answer to a first plan means the goal is really unreachable.
   bool use_local_obstacles = false;
   std::int64_t stamp_ns = 0;
+  /// An anytime follow-up to path `current_path_id` (the one being followed): answered with a
+  /// new path (PlanResult::path_id != 0) only when one is clearly shorter and valid, else with
+  /// kOk and path_id 0 (keep the current path). Carries the local obstacles too.
+  bool improve = false;
+  std::uint32_t current_path_id = 0;
 };
 
 /// The planner's answer. The path itself travels through the path mailbox; `path_id` names it.
 struct PlanResult {
   std::uint32_t request_id = 0;
   PlanStatus status = PlanStatus::kOk;
-  std::uint32_t path_id = 0;  ///< valid when status == kOk
+  std::uint32_t path_id = 0;  ///< valid when status == kOk (0 for an improve: keep the path)
 };
 
 /// What the local planner (core/local_planner) reports each cycle.
@@ -195,6 +208,10 @@ struct NavigatorOptions {
   double blocked_timeout_s = 20.0;      ///< replans failing this long: failed (blocked)
   int max_replans_per_goal = 100;
 
+  // Anytime improvement after a replan (see the top of this file). 0 attempts: off.
+  int improve_max_attempts = 5;     ///< improve requests per replanned path
+  double improve_interval_s = 1.0;  ///< from the replan's path to the first, and between
+
   double fault_timeout_s = 10.0;  ///< a safety stop held this long fails the goal
 };
 
@@ -217,6 +234,8 @@ struct NavigatorStatus {
   std::uint32_t replans = 0;        ///< replan requests for the active goal
   std::uint32_t recoveries = 0;     ///< recoveries for the active goal
   std::uint32_t stale_results = 0;  ///< plan results ignored (no longer awaited)
+  std::uint32_t improve_requests = 0;  ///< improve requests for the active goal
+  std::uint32_t improvements = 0;      ///< ... answered with a shorter path, which was taken
 };
 
 class Navigator {
@@ -257,6 +276,9 @@ class Navigator {
   void step_replanning(const NavigatorInput& in, NavigatorOutput& out) noexcept;
   void step_recovering(const NavigatorInput& in, NavigatorOutput& out) noexcept;
   void enter_replanning(Reason r, const NavigatorInput& in, NavigatorOutput& out) noexcept;
+  /// Arms (after a replan's path) or disarms (anything else) the improvement requests.
+  void arm_improvement(bool on, std::int64_t now_ns) noexcept;
+  void request_improvement(const NavigatorInput& in, NavigatorOutput& out) noexcept;
 
   NavigatorOptions options_;
   std::unique_ptr<Goal[]> queue_;
@@ -284,6 +306,11 @@ class Navigator {
   double correction_yaw_rad_ = 0.0;
   bool correction_set_ = false;
   std::int64_t correction_ns_ = 0;
+  bool improve_armed_ = false;      // following a replanned path that may still improve
+  int improve_attempts_ = 0;        // improve requests since the replan
+  std::int64_t improve_at_ns_ = 0;  // next improve request not before this
+  std::uint32_t improve_id_ = 0;    // 0: no improve request awaited
+  std::int64_t improve_since_ns_ = 0;
 };
 
 /// Names for logs, the control socket and reports ("following", "no_path"). Real-time safe.

@@ -8,6 +8,8 @@
 //   plan_ms        median first-plan time; replan_med_ms / replan_max_ms over every replan
 //                  (task5: after person_1 blocks the path), wall time; replan_cpu_max_ms the
 //                  largest in the map/plan thread's CPU time (what load does not inflate)
+//   improves, improves_taken, improve_cpu_max_ms   the anytime improvements after replans
+//                  (not in the replan figures: the robot does not wait for them)
 // A table per task is also printed on stderr. INCLINE_NAV_SEEDS=N runs seeds 1..N instead;
 // INCLINE_NAV_MAP=DIR runs on that map directory instead of the true maps (e.g. the map the
 // demo's mapping tour built: out/demo/map).
@@ -75,6 +77,8 @@ void BM_TaskSeeds(benchmark::State& state, const std::string& name) {
     int ok = 0;
     std::uint64_t collisions = 0, stairs = 0, misses = 0, allocs = 0;
     std::vector<double> speeds, first_ms, replan_ms, replan_cpu_ms;
+    std::uint64_t improves = 0, improves_taken = 0;
+    double improve_cpu_max_ms = 0.0;
     std::fprintf(stderr, "%s: seed outcome time_s distance_m speed_mps replans\n", name.c_str());
     for (int seed = 1; seed <= seeds; ++seed) {
       task->seed = static_cast<std::uint64_t>(seed);
@@ -93,6 +97,12 @@ void BM_TaskSeeds(benchmark::State& state, const std::string& name) {
       speeds.push_back(rep.avg_speed_mps);
       bool first = true;
       for (const auto& p : r->plans) {
+        if (p.improve) {
+          ++improves;
+          improves_taken += p.verdict == ImproveVerdict::kTaken ? 1 : 0;
+          improve_cpu_max_ms = std::max(improve_cpu_max_ms, p.cpu_ms);
+          continue;
+        }
         if (!p.replan && first) {
           first_ms.push_back(p.time_ms);
           first = false;
@@ -120,6 +130,9 @@ void BM_TaskSeeds(benchmark::State& state, const std::string& name) {
         replan_ms.empty() ? 0.0 : *std::max_element(replan_ms.begin(), replan_ms.end());
     state.counters["replan_cpu_max_ms"] =
         replan_cpu_ms.empty() ? 0.0 : *std::max_element(replan_cpu_ms.begin(), replan_cpu_ms.end());
+    state.counters["improves"] = static_cast<double>(improves);
+    state.counters["improves_taken"] = static_cast<double>(improves_taken);
+    state.counters["improve_cpu_max_ms"] = improve_cpu_max_ms;
     state.counters["deadline_misses"] = static_cast<double>(misses);
     state.counters["heap_allocs"] = static_cast<double>(allocs);
     state.counters["alloc_guard"] = rt::AllocCounter::hook_installed() ? 1 : 0;

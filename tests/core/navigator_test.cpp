@@ -890,4 +890,181 @@ TEST(NavigatorRandom, OutputsStayConsistent) {
 }
 
 }  // namespace
+
+// ---- anytime improvement after a replan ----------------------------------------------------
+
+class NavImproveTest : public NavTest {
+ protected:
+  void SetUp() override {
+    opt.min_replan_interval_s = 0.0;
+    opt.improve_max_attempts = 3;
+    opt.improve_interval_s = 1.0;
+    NavTest::SetUp();
+  }
+  /// Following path 7, blocked, replanned: following path 8 (the fast replan's).
+  void replanned() {
+    start_following(7);
+    in.local = {LocalStatus::kBlocked, 7};
+    NavigatorOutput o;
+    ASSERT_TRUE(step_until_request(1'000 * kMs, o));
+    ASSERT_EQ(nav->state(), MissionState::kReplanning);
+    replan_request_ns = now;
+    answer(PlanStatus::kOk, 8);
+    const auto f = step();
+    ASSERT_EQ(nav->state(), MissionState::kFollowing);
+    ASSERT_EQ(f.path_id, 8u);
+    in.local = {LocalStatus::kFollowing, 8};
+  }
+  std::int64_t replan_request_ns = 0;
+  /// Steps until a request goes out (at most `limit_ns`); the request, or none.
+  bool step_until_request(std::int64_t limit_ns, NavigatorOutput& o) {
+    for (std::int64_t t = 0; t < limit_ns; t += kCycle) {
+      o = step();
+      if (o.has_plan_request) return true;
+    }
+    return false;
+  }
+};
+
+TEST_F(NavImproveTest, NoImprovementAfterAFirstPlan) {
+  start_following(7);
+  NavigatorOutput o;
+  EXPECT_FALSE(step_until_request(5'000 * kMs, o));
+  EXPECT_EQ(nav->status().improve_requests, 0u);
+}
+
+TEST_F(NavImproveTest, AskedOneIntervalAfterTheReplanWithTheCurrentPoseAndPath) {
+  replanned();
+  const std::int64_t replanned_at = now;
+  in.localization.pose = {2.5, 1.2, 0.1};
+  NavigatorOutput o;
+  ASSERT_TRUE(step_until_request(2'000 * kMs, o));
+  // Not before one interval, and at the first cycle after it.
+  EXPECT_GE(now - replanned_at, 1'000 * kMs);
+  EXPECT_LT(now - replanned_at, 1'000 * kMs + kCycle);
+  EXPECT_TRUE(o.plan_request.improve);
+  EXPECT_TRUE(o.plan_request.use_local_obstacles);
+  EXPECT_EQ(o.plan_request.current_path_id, 8u);
+  EXPECT_EQ(o.plan_request.start, in.localization.pose);
+  // The robot keeps following the fast path meanwhile.
+  EXPECT_EQ(o.command, LocalCommand::kFollow);
+  EXPECT_EQ(o.path_id, 8u);
+  EXPECT_EQ(nav->state(), MissionState::kFollowing);
+}
+
+TEST_F(NavImproveTest, AShorterPathIsTakenWithoutStoppingAndEndsTheImprovements) {
+  replanned();
+  NavigatorOutput o;
+  ASSERT_TRUE(step_until_request(2'000 * kMs, o));
+  answer(PlanStatus::kOk, 9);
+  o = step();
+  EXPECT_EQ(nav->state(), MissionState::kFollowing);
+  EXPECT_EQ(o.command, LocalCommand::kFollow);
+  EXPECT_EQ(o.path_id, 9u);
+  EXPECT_EQ(nav->status().path_id, 9u);
+  EXPECT_EQ(nav->status().improvements, 1u);
+  // One switch per replan: no more requests (the sides cannot alternate).
+  in.local = {LocalStatus::kFollowing, 9};
+  EXPECT_FALSE(step_until_request(10'000 * kMs, o));
+  EXPECT_EQ(nav->status().improve_requests, 1u);
+}
+
+TEST_F(NavImproveTest, KeptPathsAreRetriedUpToTheAttempts) {
+  replanned();
+  NavigatorOutput o;
+  std::int64_t last = now;
+  for (int k = 0; k < 3; ++k) {
+    ASSERT_TRUE(step_until_request(2'000 * kMs, o)) << k;
+    if (k > 0) EXPECT_EQ(now - last, 1'000 * kMs) << k;  // one interval apart
+    last = now;
+    answer(PlanStatus::kOk, 0);  // not shorter: keep path 8
+    o = step();
+    EXPECT_EQ(o.path_id, 8u);
+    EXPECT_EQ(nav->status().path_id, 8u);
+  }
+  EXPECT_FALSE(step_until_request(10'000 * kMs, o));
+  EXPECT_EQ(nav->status().improve_requests, 3u);
+  EXPECT_EQ(nav->status().improvements, 0u);
+  // Failures (the improvement's search failed) keep the path too.
+  make();
+  replanned();
+  ASSERT_TRUE(step_until_request(2'000 * kMs, o));
+  answer(PlanStatus::kTimeout, 0);
+  o = step();
+  EXPECT_EQ(nav->state(), MissionState::kFollowing);
+  EXPECT_EQ(o.path_id, 8u);
+}
+
+TEST_F(NavImproveTest, ABlockedBandPreemptsTheImprovement) {
+  opt.min_replan_interval_s = 0.5;
+  opt.improve_interval_s = 0.2;
+  make();
+  replanned();
+  NavigatorOutput o;
+  ASSERT_TRUE(step_until_request(2'000 * kMs, o));
+  ASSERT_TRUE(o.plan_request.improve);
+  const std::uint32_t improve_id = o.plan_request.id;
+  // Blocked before the answer: the replan goes out as soon as the replan interval allows,
+  // counted from the last replan request (the improvement does not count), and the
+  // improvement's answer is then stale.
+  in.local = {LocalStatus::kBlocked, 8};
+  ASSERT_TRUE(step_until_request(2'000 * kMs, o));
+  EXPECT_EQ(nav->state(), MissionState::kReplanning);
+  EXPECT_FALSE(o.plan_request.improve);
+  EXPECT_GE(now - replan_request_ns, 500 * kMs);
+  EXPECT_LT(now - replan_request_ns, 500 * kMs + kCycle);
+  const std::uint32_t replan_id = o.plan_request.id;
+  in.has_plan_result = true;
+  in.plan_result = PlanResult{improve_id, PlanStatus::kOk, 9};
+  step();
+  EXPECT_EQ(nav->state(), MissionState::kReplanning);
+  EXPECT_EQ(nav->status().stale_results, 1u);
+  in.has_plan_result = true;
+  in.plan_result = PlanResult{replan_id, PlanStatus::kOk, 10};
+  o = step();
+  EXPECT_EQ(nav->state(), MissionState::kFollowing);
+  EXPECT_EQ(o.path_id, 10u);
+  EXPECT_EQ(nav->status().improvements, 0u);
+}
+
+TEST_F(NavImproveTest, AnImprovementIsNotTakenWhileTheBandIsBlocked) {
+  opt.blocked_replan_after_s = 0.5;  // blocked, but not long enough to replan yet
+  make();
+  replanned();
+  NavigatorOutput o;
+  ASSERT_TRUE(step_until_request(2'000 * kMs, o));
+  in.local = {LocalStatus::kBlocked, 8};
+  answer(PlanStatus::kOk, 9);
+  o = step();
+  EXPECT_EQ(o.path_id, 8u);
+  EXPECT_EQ(nav->status().improvements, 0u);
+}
+
+TEST_F(NavImproveTest, OffWithZeroAttemptsAndOptionsChecked) {
+  opt.improve_max_attempts = 0;
+  make();
+  replanned();
+  NavigatorOutput o;
+  EXPECT_FALSE(step_until_request(10'000 * kMs, o));
+  NavigatorOptions bad;
+  bad.improve_max_attempts = -1;
+  EXPECT_NE(check_options(bad), nullptr);
+  bad = NavigatorOptions{};
+  bad.improve_interval_s = 0.0;
+  EXPECT_NE(check_options(bad), nullptr);
+  EXPECT_EQ(check_options(NavigatorOptions{}), nullptr);
+}
+
+TEST_F(NavImproveTest, AnUnansweredImprovementLetsTheNextAttemptGo) {
+  opt.plan_result_timeout_s = 0.3;
+  make();
+  replanned();
+  NavigatorOutput o;
+  ASSERT_TRUE(step_until_request(2'000 * kMs, o));
+  const std::int64_t first = now;
+  ASSERT_TRUE(step_until_request(2'000 * kMs, o));
+  EXPECT_EQ(now - first, 1'000 * kMs);
+  EXPECT_EQ(nav->status().improve_requests, 2u);
+}
+
 }  // namespace incline::core::navigator
