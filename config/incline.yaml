@@ -125,6 +125,8 @@ navigator:
   correction_window_s: 2.0     # AMCL corrections summed over this window (forgetting) ...
   relocalized_xy_m: 0.35       # ... above either limit localization was lost: recover, replan
   relocalized_yaw_rad: 0.25
+  improve_max_attempts: 5      # after a replan, ask this many times for a clearly shorter path
+  improve_interval_s: 1.0      # ... one every this many seconds (0 attempts: off)
 
 localization:                  # AMCL, names as in ROS amcl
   min_particles: 500

@@ -252,7 +252,10 @@ void PlanWorker::improve(const PlanRequestMsg& msg, Point2D start, Point2D goal,
   rec.iterations = st.iterations;
   rec.length_m = st.smoothed_length_m;
   rec.raw_length_m = st.raw_length_m;
-  if (s == planning::PlanStatus::kCancelled) {
+  // Cancelled in the first search, or during refinement (the planner then answers with the
+  // best path so far): either way a request waits, and the robot no longer wants this path.
+  if (s == planning::PlanStatus::kCancelled || ch_.plan_preempt.load(std::memory_order_acquire) ||
+      ch_.plan_requests.size_approx() > 0) {
     rec.verdict = ImproveVerdict::kPreempted;
     return;
   }

@@ -477,6 +477,8 @@ void read_all(Ctx& ctx, const YAML::Node& root, Config& c) {
     s.number("correction_window_s", n.correction_window_s, positive(60.0));
     s.number("relocalized_xy_m", n.relocalized_xy_m, positive(100.0));
     s.number("relocalized_yaw_rad", n.relocalized_yaw_rad, positive(std::numbers::pi));
+    s.integer("improve_max_attempts", n.improve_max_attempts, 0, 1000);
+    s.number("improve_interval_s", n.improve_interval_s, positive(600.0));
     s.finish();
   }
   {
@@ -744,6 +746,8 @@ navigator::NavigatorOptions navigator_options(const Config& c) {
   o.correction_window_s = n.correction_window_s;
   o.relocalized_xy_m = n.relocalized_xy_m;
   o.relocalized_yaw_rad = n.relocalized_yaw_rad;
+  o.improve_max_attempts = n.improve_max_attempts;
+  o.improve_interval_s = n.improve_interval_s;
   return o;
 }
 

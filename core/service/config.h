@@ -196,6 +196,8 @@ struct NavigatorConfig {
   double correction_window_s = 2.0;
   double relocalized_xy_m = 0.35;
   double relocalized_yaw_rad = 0.25;
+  int improve_max_attempts = 5;  ///< anytime improvement after a replan (0: off)
+  double improve_interval_s = 1.0;
   friend bool operator==(const NavigatorConfig&, const NavigatorConfig&) = default;
 };
 

@@ -18,9 +18,9 @@
 namespace incline::core::controller {
 namespace {
 
-// A 10 m x 6 m room with a block in the middle (x 4..6, y 1..5): from (1, 4.5) to (9, 4.5) the
-// way over the block (the gap along the north wall) is about 8.3 m, the way under it (the gap
-// along the south wall) about 12 m. Both gaps are 0.95 m wide.
+// A 10 m x 6 m room with a block in the middle (x 4..6, y 1..4.5): from (1, 4.5) to (9, 4.5)
+// the way over the block (the 1.45 m gap along the north wall) is about 8.1 m, the way under
+// it (the 0.95 m gap along the south wall) about 11.8 m.
 maps::OccupancyGrid room() {
   maps::GridGeometry g;
   g.width = 200;
@@ -30,7 +30,7 @@ maps::OccupancyGrid room() {
   for (int y = 0; y < g.height; ++y) {
     for (int x = 0; x < g.width; ++x) {
       const bool border = x == 0 || y == 0 || x == g.width - 1 || y == g.height - 1;
-      const bool block = x >= 80 && x < 120 && y >= 20 && y < 100;
+      const bool block = x >= 80 && x < 120 && y >= 20 && y < 90;
       if (border || block) grid.set(x, y, maps::cell::kOccupied);
     }
   }
@@ -43,7 +43,7 @@ constexpr Pose2D kGoal{9.0, 4.5, 0.0};
 /// Obstacle points closing the north gap at x = 5 (a person standing in it).
 std::vector<Point2D> north_gap_closed() {
   std::vector<Point2D> pts;
-  for (double y = 5.0; y <= 5.95; y += 0.05) pts.push_back({5.0, y});
+  for (double y = 4.5; y <= 5.95; y += 0.05) pts.push_back({5.0, y});
   return pts;
 }
 
@@ -279,15 +279,15 @@ TEST_F(PlanWorkerTest, AReplanCancelsAnImprovementMidSearch) {
   // the replan below goes to the same goal, so it does not refine: fast.
   push(1, Pose2D{7.0, 3.0, 0.0}, {}, false);
   ASSERT_EQ(worker->run_pending(), 1);
-  const std::uint32_t south = result().path_id;
-  ASSERT_NE(south, 0u);
+  const std::uint32_t current = result().path_id;
+  ASSERT_NE(current, 0u);
   std::atomic<bool> stop{false};
   std::thread plan_thread([&] {
     while (!stop.load(std::memory_order_acquire)) {
       if (!worker->poll()) std::this_thread::sleep_for(std::chrono::microseconds(200));
     }
   });
-  push(2, kStart, {}, true, true, south);
+  push(2, kStart, {}, true, true, current);
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
   while (ch->plan_requests.size_approx() > 0 && std::chrono::steady_clock::now() < deadline) {
     std::this_thread::sleep_for(std::chrono::microseconds(100));
@@ -318,7 +318,11 @@ TEST_F(PlanWorkerTest, AReplanCancelsAnImprovementMidSearch) {
   const auto& recs = worker->records();
   ASSERT_EQ(recs.size(), 3u);
   EXPECT_EQ(recs[1].verdict, ImproveVerdict::kPreempted);
+  EXPECT_GT(recs[1].iterations, 0);  // it was searching (refining) when the replan came
   EXPECT_TRUE(recs[2].replan);
+  // The mailbox holds the replan's path: the cancelled improvement handed nothing out.
+  ASSERT_TRUE(ch->path.fetch());
+  EXPECT_EQ(ch->path.read_buffer().path_id, results[1].path_id);
 }
 
 TEST_F(PlanWorkerTest, TheSameRequestsGiveTheSameRecords) {

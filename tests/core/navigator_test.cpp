@@ -975,7 +975,9 @@ TEST_F(NavImproveTest, KeptPathsAreRetriedUpToTheAttempts) {
   std::int64_t last = now;
   for (int k = 0; k < 3; ++k) {
     ASSERT_TRUE(step_until_request(2'000 * kMs, o)) << k;
-    if (k > 0) EXPECT_EQ(now - last, 1'000 * kMs) << k;  // one interval apart
+    if (k > 0) {
+      EXPECT_EQ(now - last, 1'000 * kMs) << k;  // one interval apart
+    }
     last = now;
     answer(PlanStatus::kOk, 0);  // not shorter: keep path 8
     o = step();
