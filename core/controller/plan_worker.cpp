@@ -82,8 +82,9 @@ Expected<std::unique_ptr<PlanWorker>> PlanWorker::create(const ControllerOptions
       !std::isfinite(worker.improve.min_gain_fraction) || worker.improve.min_gain_fraction < 0.0 ||
       worker.improve.min_gain_fraction >= 1.0 || !std::isfinite(worker.improve.defer_radius_m) ||
       worker.improve.defer_radius_m < 0.0) {
-    return Error{std::string("plan worker: improve.min_gain_m and defer_radius_m must be >= 0, "
-                             "min_gain_fraction in [0, 1)")};
+    return Error{
+        std::string("plan worker: improve.min_gain_m and defer_radius_m must be >= 0, "
+                    "min_gain_fraction in [0, 1)")};
   }
   for (auto& p : w->planners_) {
     p = std::make_unique<planning::GlobalPlanner>(options.planner, traversable.geometry());
@@ -197,9 +198,8 @@ std::uint32_t PlanWorker::publish(std::uint32_t request_id, const Point2D* lead,
   return rec.path_id;
 }
 
-void PlanWorker::improve(const PlanRequestMsg& msg, Point2D start, Point2D goal,
-                         std::uint64_t seed, PlanRecord& rec,
-                         navigator::PlanResult& result) {
+void PlanWorker::improve(const PlanRequestMsg& msg, Point2D start, Point2D goal, std::uint64_t seed,
+                         PlanRecord& rec, navigator::PlanResult& result) {
   const auto& req = msg.request;
   rec.improve = true;
   result.status = navigator::PlanStatus::kOk;  // path_id 0: keep the current path
@@ -223,8 +223,8 @@ void PlanWorker::improve(const PlanRequestMsg& msg, Point2D start, Point2D goal,
     const auto& g = map_.geometry();
     for (std::uint32_t i = 0; i < msg.obstacle_count; ++i) {
       const Point2D& q = msg.obstacles[i];
-      const double d2 = (q.x_m - start.x_m) * (q.x_m - start.x_m) +
-                        (q.y_m - start.y_m) * (q.y_m - start.y_m);
+      const double d2 =
+          (q.x_m - start.x_m) * (q.x_m - start.x_m) + (q.y_m - start.y_m) * (q.y_m - start.y_m);
       if (d2 > r2) continue;
       const auto c = g.world_to_cell(q.x_m, q.y_m);
       if (map_.static_cell_free(c.x, c.y)) {
@@ -264,10 +264,9 @@ void PlanWorker::improve(const PlanRequestMsg& msg, Point2D start, Point2D goal,
     return;
   }
   const Point2D lead{req.start.x_m, req.start.y_m};
-  const double length = st.smoothed_length_m +
-                        (rec.start_snapped ? std::hypot(start.x_m - lead.x_m,
-                                                        start.y_m - lead.y_m)
-                                           : 0.0);
+  const double length =
+      st.smoothed_length_m +
+      (rec.start_snapped ? std::hypot(start.x_m - lead.x_m, start.y_m - lead.y_m) : 0.0);
   const double gain =
       std::max(w_.improve.min_gain_m, w_.improve.min_gain_fraction * rec.remaining_m);
   if (!(length <= rec.remaining_m - gain)) {

@@ -36,26 +36,26 @@
 
 namespace incline::core::controller {
 
-/// One answered request, for the run report and the picture.
 /// What an improvement request came to.
 enum class ImproveVerdict : std::uint8_t {
-  kNone,         ///< not an improvement request
-  kTaken,        ///< a clearly shorter path: handed over (PlanRecord::path_id)
-  kNotShorter,   ///< found, but not shorter by the margin: the current path stays
-  kNotFound,     ///< the search failed (invalid start, timeout, unreachable with the obstacles)
-  kPreempted,    ///< another request was queued, or came in during the search
-  kDeferred,     ///< a new obstacle is within defer_radius_m of the robot: not now
-  kStalePath,    ///< the request named a path this worker did not hand out last
+  kNone,        ///< not an improvement request
+  kTaken,       ///< a clearly shorter path: handed over (PlanRecord::path_id)
+  kNotShorter,  ///< found, but not shorter by the margin: the current path stays
+  kNotFound,    ///< the search failed (invalid start, timeout, unreachable with the obstacles)
+  kPreempted,   ///< another request was queued, or came in during the search
+  kDeferred,    ///< a new obstacle is within defer_radius_m of the robot: not now
+  kStalePath,   ///< the request named a path this worker did not hand out last
 };
 [[nodiscard]] const char* to_string(ImproveVerdict v) noexcept;
 
+/// One answered request, for the run report and the picture.
 struct PlanRecord {
   std::uint32_t request_id = 0;
   std::uint32_t path_id = 0;
   bool replan = false;  ///< a replan (the robot waits for it); improvements are not replans
   bool improve = false;
   ImproveVerdict verdict = ImproveVerdict::kNone;
-  double remaining_m = 0.0;  ///< improvements: what is left of the current path from the robot
+  double remaining_m = 0.0;   ///< improvements: what is left of the current path from the robot
   std::int64_t stamp_ns = 0;  ///< the request's control-cycle time
   planning::PlanStatus status = planning::PlanStatus::kOk;
   double time_ms = 0.0;  ///< overlay + search + smoothing, wall time on this thread

@@ -433,14 +433,9 @@ void Navigator::request_improvement(const NavigatorInput& in, NavigatorOutput& o
   const std::uint32_t id = next_request_id_++;
   if (next_request_id_ == 0) next_request_id_ = 1;
   out.has_plan_request = true;
-  out.plan_request = PlanRequest{id,
-                                 in.localization.pose,
-                                 status_.goal.pose,
-                                 status_.goal.tolerance_xy_m,
-                                 true,
-                                 in.now_ns,
-                                 true,
-                                 status_.path_id};
+  out.plan_request = PlanRequest{
+      id,   in.localization.pose, status_.goal.pose, status_.goal.tolerance_xy_m, true, in.now_ns,
+      true, status_.path_id};
   improve_id_ = id;
   improve_since_ns_ = in.now_ns;
   ++improve_attempts_;

@@ -231,9 +231,9 @@ struct NavigatorStatus {
   std::uint32_t goals_reached = 0;
   std::uint32_t path_id = 0;  ///< path being followed (0: none)
   std::uint32_t plan_requests = 0;
-  std::uint32_t replans = 0;        ///< replan requests for the active goal
-  std::uint32_t recoveries = 0;     ///< recoveries for the active goal
-  std::uint32_t stale_results = 0;  ///< plan results ignored (no longer awaited)
+  std::uint32_t replans = 0;           ///< replan requests for the active goal
+  std::uint32_t recoveries = 0;        ///< recoveries for the active goal
+  std::uint32_t stale_results = 0;     ///< plan results ignored (no longer awaited)
   std::uint32_t improve_requests = 0;  ///< improve requests for the active goal
   std::uint32_t improvements = 0;      ///< ... answered with a shorter path, which was taken
 };

@@ -4,8 +4,6 @@
 // yields to a queued or incoming request (preemption, also across threads). Deterministic:
 // the same requests give the same records.
 
-#include "core/controller/plan_worker.h"
-
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -14,6 +12,8 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+
+#include "core/controller/plan_worker.h"
 
 namespace incline::core::controller {
 namespace {
@@ -305,7 +305,8 @@ TEST_F(PlanWorkerTest, AReplanCancelsAnImprovementMidSearch) {
       std::this_thread::sleep_for(std::chrono::microseconds(100));
     }
   }
-  const double waited_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double waited_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   stop.store(true, std::memory_order_release);
   plan_thread.join();
   ASSERT_EQ(results.size(), 2u);
