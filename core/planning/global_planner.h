@@ -83,8 +83,11 @@ enum class PlanStatus : std::uint8_t {
   kUnreachable,   ///< start and goal lie in different free components: no path exists
   kTimeout,       ///< the termination condition (time or iterations) ended the search
   kNodeLimit,     ///< a tree's node pool filled up before a path was found
-  kCancelled,     ///< the caller's cancel flag was raised
-  kNoMap,         ///< the map is not built, or has another geometry than the planner's
+  /// The caller's cancel flag was raised before a first path was found. Raised (or the budget
+  /// spent) during refinement, the search is anytime: it stops and answers kOk with the best
+  /// path so far.
+  kCancelled,
+  kNoMap,  ///< the map is not built, or has another geometry than the planner's
 };
 /// "ok", "invalid_start", "invalid_goal", "unreachable", "timeout", "node_limit",
 /// "cancelled", "no_map".
