@@ -127,6 +127,9 @@ navigator:
   relocalized_yaw_rad: 0.25
   improve_max_attempts: 5      # after a replan, ask this many times for a clearly shorter path
   improve_interval_s: 1.0      # ... one every this many seconds (0 attempts: off)
+  improve_min_gain_m: 0.5      # an improved path is taken only if this much shorter than the rest
+  improve_min_gain_fraction: 0.05  # ... and this fraction of the rest shorter (the larger counts)
+  improve_defer_radius_m: 0.8  # no switch while a new obstacle (a person) is this close
 
 localization:                  # AMCL, names as in ROS amcl
   min_particles: 500

@@ -174,7 +174,7 @@ Expected<NavRunResult> run_navigation(const drivers::sim::Task& task, const MapB
   auto loop_or = ControlLoop::create(o, dev, &nm, ch);
   if (!loop_or) return Error{loop_or.error()};
   auto& loop = **loop_or;
-  auto worker_or = PlanWorker::create(o, maps.traversable, ch);
+  auto worker_or = PlanWorker::create(o, maps.traversable, ch, plan_worker_options(opt.config));
   if (!worker_or) return Error{worker_or.error()};
   auto& worker = **worker_or;
 

@@ -69,6 +69,14 @@ PlanWorker::PlanWorker(const ControllerOptions& options, const maps::OccupancyGr
   current_path_.reserve(kMaxPathPoints);
 }
 
+PlanWorkerOptions plan_worker_options(const service::Config& config) {
+  PlanWorkerOptions w;
+  w.improve.min_gain_m = config.navigator.improve_min_gain_m;
+  w.improve.min_gain_fraction = config.navigator.improve_min_gain_fraction;
+  w.improve.defer_radius_m = config.navigator.improve_defer_radius_m;
+  return w;
+}
+
 Expected<std::unique_ptr<PlanWorker>> PlanWorker::create(const ControllerOptions& options,
                                                          const maps::OccupancyGrid& traversable,
                                                          Channels& channels,

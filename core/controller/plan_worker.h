@@ -90,6 +90,10 @@ struct PlanWorkerOptions {
   ImproveOptions improve{};
 };
 
+/// The worker's options from the configuration (navigator.improve_min_gain_m,
+/// improve_min_gain_fraction, improve_defer_radius_m). Not real-time safe.
+[[nodiscard]] PlanWorkerOptions plan_worker_options(const service::Config& config);
+
 class PlanWorker {
  public:
   /// Builds the configuration space of `traversable` (distance field, components). Not

@@ -148,7 +148,7 @@ int run_service(const service::Config& c, const ServiceRunOptions& so) {
     return 2;
   }
   auto& loop = **loop_or;
-  auto worker_or = PlanWorker::create(o, maps->traversable, ch);
+  auto worker_or = PlanWorker::create(o, maps->traversable, ch, plan_worker_options(c));
   if (!worker_or) {
     std::fprintf(log, "incline run: %s\n", worker_or.error().c_str());
     return 2;

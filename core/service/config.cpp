@@ -479,6 +479,9 @@ void read_all(Ctx& ctx, const YAML::Node& root, Config& c) {
     s.number("relocalized_yaw_rad", n.relocalized_yaw_rad, positive(std::numbers::pi));
     s.integer("improve_max_attempts", n.improve_max_attempts, 0, 1000);
     s.number("improve_interval_s", n.improve_interval_s, positive(600.0));
+    s.number("improve_min_gain_m", n.improve_min_gain_m, nonneg(100.0));
+    s.number("improve_min_gain_fraction", n.improve_min_gain_fraction, {0.0, 1.0, false, true});
+    s.number("improve_defer_radius_m", n.improve_defer_radius_m, nonneg(10.0));
     s.finish();
   }
   {

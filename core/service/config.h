@@ -198,6 +198,9 @@ struct NavigatorConfig {
   double relocalized_yaw_rad = 0.25;
   int improve_max_attempts = 5;  ///< anytime improvement after a replan (0: off)
   double improve_interval_s = 1.0;
+  double improve_min_gain_m = 0.5;          ///< an improved path is taken only this much shorter
+  double improve_min_gain_fraction = 0.05;  ///< ... and this fraction of what is left shorter
+  double improve_defer_radius_m = 0.8;      ///< no switch with a new obstacle this close
   friend bool operator==(const NavigatorConfig&, const NavigatorConfig&) = default;
 };
 

@@ -359,6 +359,18 @@ TEST_F(PlanWorkerTest, TheSameRequestsGiveTheSameRecords) {
   }
 }
 
+TEST(PlanWorkerOptions, TheConfigSetsTheImproveMargins) {
+  service::Config c;
+  EXPECT_DOUBLE_EQ(plan_worker_options(c).improve.min_gain_m, ImproveOptions{}.min_gain_m);
+  c.navigator.improve_min_gain_m = 1.25;
+  c.navigator.improve_min_gain_fraction = 0.2;
+  c.navigator.improve_defer_radius_m = 0.0;
+  const PlanWorkerOptions w = plan_worker_options(c);
+  EXPECT_DOUBLE_EQ(w.improve.min_gain_m, 1.25);
+  EXPECT_DOUBLE_EQ(w.improve.min_gain_fraction, 0.2);
+  EXPECT_DOUBLE_EQ(w.improve.defer_radius_m, 0.0);
+}
+
 TEST_F(PlanWorkerTest, BadImproveOptionsAreRejected) {
   for (int k = 0; k < 4; ++k) {
     PlanWorkerOptions w;

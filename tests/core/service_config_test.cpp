@@ -90,6 +90,12 @@ TEST(Config, RangesOnBothSides) {
   EXPECT_FALSE(parse("robot:\n  max_climb_slope_deg: 45\n").ok());
   EXPECT_TRUE(parse("localization:\n  z_hit: 1.0\n").ok());
   EXPECT_FALSE(parse("localization:\n  z_hit: 1.01\n").ok());
+  EXPECT_TRUE(parse("navigator:\n  improve_min_gain_fraction: 0.0\n").ok());
+  EXPECT_TRUE(parse("navigator:\n  improve_min_gain_fraction: 0.99\n").ok());
+  EXPECT_FALSE(parse("navigator:\n  improve_min_gain_fraction: 1.0\n").ok());
+  EXPECT_FALSE(parse("navigator:\n  improve_min_gain_m: -0.01\n").ok());
+  EXPECT_TRUE(parse("navigator:\n  improve_defer_radius_m: 10\n").ok());
+  EXPECT_FALSE(parse("navigator:\n  improve_defer_radius_m: 10.01\n").ok());
 }
 
 TEST(Config, CrossFieldRules) {
