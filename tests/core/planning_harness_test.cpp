@@ -50,34 +50,6 @@ std::vector<PlannerConfig> planners() {
   };
 }
 
-// Random solvable queries: both ends in the largest component, at least `min_sep` cells apart.
-std::vector<Query> random_queries(const FootprintMap& map, int count, std::uint64_t seed,
-                                  double min_sep_cells) {
-  std::int32_t best = 0;
-  std::size_t best_size = 0;
-  for (std::int32_t c = 1; c <= map.component_count(); ++c) {
-    if (map.component_cells(c).size() > best_size) {
-      best_size = map.component_cells(c).size();
-      best = c;
-    }
-  }
-  std::vector<Query> out;
-  if (best == 0) return out;
-  const auto cells = map.component_cells(best);
-  Random rng(seed);
-  const int w = map.geometry().width;
-  const auto centre = [&](std::int32_t i) { return map.to_world({(i % w) + 0.5, (i / w) + 0.5}); };
-  for (int tries = 0; static_cast<int>(out.size()) < count && tries < 100000; ++tries) {
-    const auto a = cells[rng.below(static_cast<std::uint32_t>(cells.size()))];
-    const auto b = cells[rng.below(static_cast<std::uint32_t>(cells.size()))];
-    const GridPoint ga{(a % w) + 0.5, (a / w) + 0.5};
-    const GridPoint gb{(b % w) + 0.5, (b / w) + 0.5};
-    if (distance(ga, gb) < min_sep_cells || map.segment_free(ga, gb)) continue;
-    out.push_back({centre(a), centre(b), "random " + std::to_string(out.size())});
-  }
-  return out;
-}
-
 std::vector<Case> cases() {
   std::vector<Case> out;
   std::string err;
@@ -93,7 +65,7 @@ std::vector<Case> cases() {
     FootprintMap m(FootprintMapOptions{.footprint_radius_m = 0.0});
     EXPECT_EQ(m.set_map(*g), MapStatus::kOk);
     Case c{name, std::move(*g), 0.0, {}, name.rfind("room", 0) == 0 ? 200000 : 20000};
-    c.queries = random_queries(m, 8, 11, 0.4 * c.grid.width());
+    c.queries = testing::random_queries(m, 8, 11, 0.4 * c.grid.width());
     out.push_back(std::move(c));
   }
   return out;

@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <cstdlib>
 #include <set>
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
@@ -161,10 +162,8 @@ class PathValidator {
   std::set<std::pair<int, int>> ok_;
 };
 
-// Random solvable queries (the bench's MovingAI queries): both ends at cell centres of the
-// largest component, at least 0.4 of the map's larger side apart, not in direct view.
-inline std::vector<Query> random_far_queries(const FootprintMap& map, int count,
-                                             std::uint64_t seed) {
+// The cells of the map's largest free component (empty when the map has none).
+inline std::span<const std::int32_t> largest_component_cells(const FootprintMap& map) {
   std::int32_t best = 0;
   std::size_t best_size = 0;
   for (std::int32_t c = 1; c <= map.component_count(); ++c) {
@@ -173,21 +172,45 @@ inline std::vector<Query> random_far_queries(const FootprintMap& map, int count,
       best = c;
     }
   }
+  return best == 0 ? std::span<const std::int32_t>{} : map.component_cells(best);
+}
+
+// Two points uniformly inside cells drawn from `cells` (grid units; `width` cells per row),
+// drawn in this order: both cells, then a's offsets, then b's.
+inline std::pair<GridPoint, GridPoint> random_pair_in(std::span<const std::int32_t> cells,
+                                                      int width, Random& rng) {
+  const auto ca = cells[rng.below(static_cast<std::uint32_t>(cells.size()))];
+  const auto cb = cells[rng.below(static_cast<std::uint32_t>(cells.size()))];
+  const GridPoint a{(ca % width) + rng.uniform(), (ca / width) + rng.uniform()};
+  const GridPoint b{(cb % width) + rng.uniform(), (cb / width) + rng.uniform()};
+  return {a, b};
+}
+
+// Random solvable queries: both ends at cell centres of the largest component, at least
+// `min_sep_cells` apart and not in direct view; labelled "random <i>".
+inline std::vector<Query> random_queries(const FootprintMap& map, int count, std::uint64_t seed,
+                                         double min_sep_cells) {
   std::vector<Query> out;
-  if (best == 0) return out;
-  const auto cells = map.component_cells(best);
+  const auto cells = largest_component_cells(map);
+  if (cells.empty()) return out;
   const int w = map.geometry().width;
-  const double min_sep = 0.4 * std::max(map.geometry().width, map.geometry().height);
   Random rng(seed);
   for (int tries = 0; static_cast<int>(out.size()) < count && tries < 200000; ++tries) {
     const auto a = cells[rng.below(static_cast<std::uint32_t>(cells.size()))];
     const auto b = cells[rng.below(static_cast<std::uint32_t>(cells.size()))];
     const GridPoint ga{(a % w) + 0.5, (a / w) + 0.5};
     const GridPoint gb{(b % w) + 0.5, (b / w) + 0.5};
-    if (distance(ga, gb) < min_sep || map.segment_free(ga, gb)) continue;
-    out.push_back({map.to_world(ga), map.to_world(gb), "random"});
+    if (distance(ga, gb) < min_sep_cells || map.segment_free(ga, gb)) continue;
+    out.push_back({map.to_world(ga), map.to_world(gb), "random " + std::to_string(out.size())});
   }
   return out;
+}
+
+// The bench's MovingAI queries: random_queries at least 0.4 of the map's larger side apart.
+inline std::vector<Query> random_far_queries(const FootprintMap& map, int count,
+                                             std::uint64_t seed) {
+  return random_queries(map, count, seed,
+                        0.4 * std::max(map.geometry().width, map.geometry().height));
 }
 
 }  // namespace incline::core::planning::testing

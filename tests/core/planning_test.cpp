@@ -975,20 +975,12 @@ TEST(LengthBound, NeverAboveTheOptimumAndTightenedCloseToIt) {
     ASSERT_TRUE(bound.build(map));
     EXPECT_TRUE(bound.matches(map));
     EXPECT_EQ(bound.landmark_count(), LengthBoundOptions{}.landmarks);
-    // The largest component's cells.
-    std::int32_t best = 1;
-    for (std::int32_t l = 1; l <= map.component_count(); ++l) {
-      if (map.component_cells(l).size() > map.component_cells(best).size()) best = l;
-    }
-    const auto comp = map.component_cells(best);
+    const auto comp = testing::largest_component_cells(map);
     Random rng(7);
     const int w = c.grid.width();
     int tight = 0;
     for (int i = 0; i < 40; ++i) {
-      const auto ca = comp[rng.below(static_cast<std::uint32_t>(comp.size()))];
-      const auto cb = comp[rng.below(static_cast<std::uint32_t>(comp.size()))];
-      const GridPoint a{(ca % w) + rng.uniform(), (ca / w) + rng.uniform()};
-      const GridPoint b{(cb % w) + rng.uniform(), (cb / w) + rng.uniform()};
+      const auto [a, b] = testing::random_pair_in(comp, w, rng);
       const auto ref =
           grid_search(map, map.to_world(a), map.to_world(b), GridSearchKind::kThetaStar);
       ASSERT_TRUE(ref.found);
@@ -1282,18 +1274,11 @@ TEST(LengthBound, ShortestPathResumesTheTightenedSearchAndIsFreeOnTheMap) {
     const FootprintMap map = make_map(c.grid, c.radius_m);
     LengthBound bound(LengthBoundOptions{}, c.grid.geometry());
     ASSERT_TRUE(bound.build(map));
-    std::int32_t best = 1;
-    for (std::int32_t l = 1; l <= map.component_count(); ++l) {
-      if (map.component_cells(l).size() > map.component_cells(best).size()) best = l;
-    }
-    const auto comp = map.component_cells(best);
+    const auto comp = testing::largest_component_cells(map);
     Random rng(11);
     const int w = c.grid.width();
     for (int i = 0; i < 25; ++i) {
-      const auto ca = comp[rng.below(static_cast<std::uint32_t>(comp.size()))];
-      const auto cb = comp[rng.below(static_cast<std::uint32_t>(comp.size()))];
-      const GridPoint a{(ca % w) + rng.uniform(), (ca / w) + rng.uniform()};
-      const GridPoint b{(cb % w) + rng.uniform(), (cb / w) + rng.uniform()};
+      const auto [a, b] = testing::random_pair_in(comp, w, rng);
       const double theta =
           grid_search(map, map.to_world(a), map.to_world(b), GridSearchKind::kThetaStar).length_m /
           map.resolution_m();
@@ -1453,19 +1438,12 @@ TEST(CrossingBound, NeverAboveThetaStarOnTheCafeAndMovingAiMaps) {
   }
   for (const auto& c : cases) {
     const FootprintMap map = make_map(c.grid, c.radius_m);
-    std::int32_t best = 1;
-    for (std::int32_t l = 1; l <= map.component_count(); ++l) {
-      if (map.component_cells(l).size() > map.component_cells(best).size()) best = l;
-    }
-    const auto comp = map.component_cells(best);
+    const auto comp = testing::largest_component_cells(map);
     Random rng(5);
     const int w = c.grid.width();
     int above_straight = 0;
     for (int i = 0; i < 60; ++i) {
-      const auto ca = comp[rng.below(static_cast<std::uint32_t>(comp.size()))];
-      const auto cb = comp[rng.below(static_cast<std::uint32_t>(comp.size()))];
-      const GridPoint a{(ca % w) + rng.uniform(), (ca / w) + rng.uniform()};
-      const GridPoint b{(cb % w) + rng.uniform(), (cb / w) + rng.uniform()};
+      const auto [a, b] = testing::random_pair_in(comp, w, rng);
       const double theta =
           grid_search(map, map.to_world(a), map.to_world(b), GridSearchKind::kThetaStar).length_m /
           map.resolution_m();
