@@ -7,7 +7,9 @@
 #include <atomic>
 #include <cstdio>
 #include <fstream>
+#include <initializer_list>
 #include <set>
+#include <string>
 #include <tuple>
 #include <vector>
 
@@ -39,6 +41,24 @@ FootprintMap make_map(const maps::OccupancyGrid& g, double radius_m) {
   FootprintMap m(FootprintMapOptions{.footprint_radius_m = radius_m});
   EXPECT_EQ(m.set_map(g), MapStatus::kOk);
   return m;
+}
+
+// The café's traversable map (footprint 0.32 m) and the named MovingAI maps (point robot), for
+// the bound tests. A map that does not load has an empty grid, and `err` says why.
+struct MapCase {
+  std::string name;
+  maps::OccupancyGrid grid;
+  double radius_m = 0.0;
+};
+std::vector<MapCase> cafe_and_movingai(std::initializer_list<const char*> names, std::string& err) {
+  std::vector<MapCase> out;
+  out.push_back({"cafe", testing::cafe_traversable(&err), 0.32});
+  for (const char* name : names) {
+    auto g = load_movingai_map(testing::movingai_path(name), 0.05);
+    if (!g) err += std::string(" ") + name + ": " + g.error();
+    out.push_back({name, g ? std::move(*g) : maps::OccupancyGrid{}, 0.0});
+  }
+  return out;
 }
 
 // Whether the closed segment a-b meets the closed unit square of cell (cx, cy) (Liang-Barsky).
@@ -956,18 +976,8 @@ TEST(LengthBound, NeverAboveTheOptimumAndTightenedCloseToIt) {
   // or above the optimum), and the tightened one, searched to the end, comes within the
   // 16-move grid's stretch and the end points' offsets of it.
   std::string err;
-  struct Case {
-    maps::OccupancyGrid grid;
-    double radius_m;
-  };
-  std::vector<Case> cases;
-  cases.push_back({testing::cafe_traversable(&err), 0.32});
-  ASSERT_GT(cases[0].grid.width(), 0) << err;
-  for (const char* name : {"room-64-64-8.map", "random-64-64-10.map"}) {
-    auto g = load_movingai_map(testing::movingai_path(name), 0.05);
-    ASSERT_TRUE(static_cast<bool>(g)) << name;
-    cases.push_back({std::move(*g), 0.0});
-  }
+  const auto cases = cafe_and_movingai({"room-64-64-8.map", "random-64-64-10.map"}, err);
+  for (const auto& c : cases) ASSERT_GT(c.grid.width(), 0) << c.name << ":" << err;
   for (const auto& c : cases) {
     const FootprintMap map = make_map(c.grid, c.radius_m);
     LengthBound bound(LengthBoundOptions{.max_expansions = 1 << 30}, c.grid.geometry());
@@ -1256,18 +1266,8 @@ TEST(LengthBound, ShortestPathResumesTheTightenedSearchAndIsFreeOnTheMap) {
   // the grid distance (>= the bound it leaves, within the 16-move stretch of Theta*), the same
   // whether it resumes a tighten() of the same ends or searches afresh.
   std::string err;
-  struct Case {
-    maps::OccupancyGrid grid;
-    double radius_m;
-  };
-  std::vector<Case> cases;
-  cases.push_back({testing::cafe_traversable(&err), 0.32});
-  ASSERT_GT(cases[0].grid.width(), 0) << err;
-  for (const char* name : {"room-64-64-8.map", "random-64-64-10.map"}) {
-    auto g = load_movingai_map(testing::movingai_path(name), 0.05);
-    ASSERT_TRUE(static_cast<bool>(g)) << name;
-    cases.push_back({std::move(*g), 0.0});
-  }
+  const auto cases = cafe_and_movingai({"room-64-64-8.map", "random-64-64-10.map"}, err);
+  for (const auto& c : cases) ASSERT_GT(c.grid.width(), 0) << c.name << ":" << err;
   std::vector<GridPoint> resumed(20000);
   std::vector<GridPoint> fresh(20000);
   for (const auto& c : cases) {
@@ -1424,18 +1424,9 @@ TEST(CrossingBound, ExactRoundAWallEndAndTheStraightLineWhenFree) {
 
 TEST(CrossingBound, NeverAboveThetaStarOnTheCafeAndMovingAiMaps) {
   std::string err;
-  struct Case {
-    maps::OccupancyGrid grid;
-    double radius_m;
-  };
-  std::vector<Case> cases;
-  cases.push_back({testing::cafe_traversable(&err), 0.32});
-  ASSERT_GT(cases[0].grid.width(), 0) << err;
-  for (const char* name : {"room-64-64-8.map", "random-64-64-10.map", "maze-32-32-4.map"}) {
-    auto g = load_movingai_map(testing::movingai_path(name), 0.05);
-    ASSERT_TRUE(static_cast<bool>(g)) << name;
-    cases.push_back({std::move(*g), 0.0});
-  }
+  const auto cases =
+      cafe_and_movingai({"room-64-64-8.map", "random-64-64-10.map", "maze-32-32-4.map"}, err);
+  for (const auto& c : cases) ASSERT_GT(c.grid.width(), 0) << c.name << ":" << err;
   for (const auto& c : cases) {
     const FootprintMap map = make_map(c.grid, c.radius_m);
     const auto comp = testing::largest_component_cells(map);
