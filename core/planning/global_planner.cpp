@@ -83,7 +83,7 @@ GlobalPlanner::GlobalPlanner(const PlannerOptions& options, const maps::GridGeom
                             .bucket_size = std::max(1.0, options.nn_bucket_size_m / res)});
     t.parent.assign(static_cast<std::size_t>(cap), -1);
   }
-  const auto path_cap = static_cast<std::size_t>(2 * cap + 2);
+  const std::size_t path_cap = 2 * static_cast<std::size_t>(cap) + 2;
   raw_grid_.resize(path_cap);
   path_grid_.resize(path_cap);
   cand_raw_.resize(path_cap);

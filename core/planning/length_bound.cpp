@@ -95,7 +95,7 @@ std::int32_t LengthBound::heap_pop() noexcept {
     if (l >= heap_size_) break;
     int c = l;
     if (l + 1 < heap_size_ &&
-        heap_[static_cast<std::size_t>(l + 1)].key < heap_[static_cast<std::size_t>(l)].key) {
+        heap_[static_cast<std::size_t>(l) + 1].key < heap_[static_cast<std::size_t>(l)].key) {
       c = l + 1;
     }
     const HeapEntry ce = heap_[static_cast<std::size_t>(c)];
@@ -466,7 +466,10 @@ int LengthBound::shortest_path(const GridPoint& a, const GridPoint& b, GridPoint
   out[0] = a;
   out[n - 1] = b;
   int k = n - 2;
-  turns([&](std::int32_t c) { out[k--] = GridPoint{(c % w) + 0.5, (c / w) + 0.5}; });
+  turns([&](std::int32_t c) {
+    const std::int32_t row = c / w;  // the cell's row: integer division intended
+    out[k--] = GridPoint{static_cast<double>(c % w) + 0.5, static_cast<double>(row) + 0.5};
+  });
   return n;
 }
 
