@@ -206,6 +206,25 @@ std::uint32_t PlanWorker::publish(std::uint32_t request_id, const Point2D* lead,
   return rec.path_id;
 }
 
+void PlanWorker::snap_ends(const navigator::PlanRequest& req, Point2D& start, Point2D& goal,
+                           PlanRecord& rec) const noexcept {
+  const auto cls = map_.classify(start);
+  if (cls == planning::PointValidity::kTooClose || cls == planning::PointValidity::kOccupied) {
+    rec.start_snapped = snap_to_free(start, o_.start_snap_radius_m);
+  }
+  if (map_.classify(goal) == planning::PointValidity::kTooClose) {
+    rec.goal_snapped = snap_to_free(goal, o_.goal_snap_fraction * req.goal_tolerance_xy_m);
+  }
+}
+
+void PlanWorker::record_search(const planning::PlanStats& st, PlanRecord& rec) noexcept {
+  rec.solve_ms = st.solve_ms;
+  rec.smooth_ms = st.smooth_ms;
+  rec.iterations = st.iterations;
+  rec.length_m = st.smoothed_length_m;
+  rec.raw_length_m = st.raw_length_m;
+}
+
 void PlanWorker::improve(const PlanRequestMsg& msg, Point2D start, Point2D goal, std::uint64_t seed,
                          PlanRecord& rec, navigator::PlanResult& result) {
   const auto& req = msg.request;
@@ -241,13 +260,7 @@ void PlanWorker::improve(const PlanRequestMsg& msg, Point2D start, Point2D goal,
       }
     }
   }
-  const auto cls = map_.classify(start);
-  if (cls == planning::PointValidity::kTooClose || cls == planning::PointValidity::kOccupied) {
-    rec.start_snapped = snap_to_free(start, o_.start_snap_radius_m);
-  }
-  if (map_.classify(goal) == planning::PointValidity::kTooClose) {
-    rec.goal_snapped = snap_to_free(goal, o_.goal_snap_fraction * req.goal_tolerance_xy_m);
-  }
+  snap_ends(req, start, goal, rec);
   planning::GlobalPlanner& planner = *planners_[1 - current_];
   planning::Termination term = o_.termination;
   term.cancel = &ch_.plan_preempt;
@@ -255,11 +268,7 @@ void PlanWorker::improve(const PlanRequestMsg& msg, Point2D start, Point2D goal,
   const planning::PlanStatus s = planner.solve(map_, start, goal, seed, term);
   rec.status = s;
   const auto& st = planner.stats();
-  rec.solve_ms = st.solve_ms;
-  rec.smooth_ms = st.smooth_ms;
-  rec.iterations = st.iterations;
-  rec.length_m = st.smoothed_length_m;
-  rec.raw_length_m = st.raw_length_m;
+  record_search(st, rec);
   // Cancelled in the first search, or during refinement (the planner then answers with the
   // best path so far): either way a request waits, and the robot no longer wants this path.
   if (s == planning::PlanStatus::kCancelled || ch_.plan_preempt.load(std::memory_order_acquire) ||
@@ -312,13 +321,7 @@ void PlanWorker::answer(const PlanRequestMsg& msg) {
     return;
   }
   const double overlay_ms = apply_obstacles(msg);
-  const auto cls = map_.classify(start);
-  if (cls == planning::PointValidity::kTooClose || cls == planning::PointValidity::kOccupied) {
-    rec.start_snapped = snap_to_free(start, o_.start_snap_radius_m);
-  }
-  if (map_.classify(goal) == planning::PointValidity::kTooClose) {
-    rec.goal_snapped = snap_to_free(goal, o_.goal_snap_fraction * req.goal_tolerance_xy_m);
-  }
+  snap_ends(req, start, goal, rec);
   planning::GlobalPlanner& planner = replanner();
   // A replan goes through replan() (the overlay is laid already): to the same goal it may add
   // the still-free parts of the last path to the trees (PlannerOptions::replan_reuse_path).
@@ -329,13 +332,8 @@ void PlanWorker::answer(const PlanRequestMsg& msg) {
   rec.status = s;
   rec.time_ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
   rec.cpu_ms = thread_cpu_ms() - cpu0;
-  const auto& st = planner.stats();
-  rec.solve_ms = st.solve_ms;
-  rec.smooth_ms = st.smooth_ms;
+  record_search(planner.stats(), rec);
   rec.overlay_ms = overlay_ms;
-  rec.iterations = st.iterations;
-  rec.length_m = st.smoothed_length_m;
-  rec.raw_length_m = st.raw_length_m;
 
   result.status = to_nav(s);
   if (s == planning::PlanStatus::kOk) {

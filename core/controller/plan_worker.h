@@ -127,6 +127,13 @@ class PlanWorker {
   std::uint32_t publish(std::uint32_t request_id, const Point2D* lead,
                         std::span<const Point2D> path, PlanRecord& rec);
   [[nodiscard]] planning::GlobalPlanner& replanner() noexcept { return *planners_[current_]; }
+  /// Moves a start in or too close to an obstacle, and a goal too close to one, to the nearest
+  /// cell where the planning footprint fits (start_snap_radius_m, goal_snap_fraction of the
+  /// goal's tolerance); records what moved.
+  void snap_ends(const navigator::PlanRequest& req, Point2D& start, Point2D& goal,
+                 PlanRecord& rec) const noexcept;
+  /// The search's figures from the planner's statistics.
+  static void record_search(const planning::PlanStats& st, PlanRecord& rec) noexcept;
   /// Moves `p` to the nearest cell where the planning footprint fits, within radius_m. False
   /// (and `p` unchanged) when there is none.
   bool snap_to_free(Point2D& p, double radius_m) const noexcept;

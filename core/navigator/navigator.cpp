@@ -171,22 +171,27 @@ void Navigator::finish_goal_reached(const NavigatorInput& in, NavigatorOutput& o
   }
 }
 
-void Navigator::request_plan(bool with_obstacles, const NavigatorInput& in,
-                             NavigatorOutput& out) noexcept {
+PlanRequest Navigator::next_request(bool with_obstacles, const NavigatorInput& in) noexcept {
   const std::uint32_t id = next_request_id_++;
   if (next_request_id_ == 0) next_request_id_ = 1;  // 0 means "none"
+  ++status_.plan_requests;
+  return PlanRequest{id,
+                     in.localization.pose,
+                     status_.goal.pose,
+                     status_.goal.tolerance_xy_m,
+                     with_obstacles,
+                     in.now_ns};
+}
+
+void Navigator::request_plan(bool with_obstacles, const NavigatorInput& in,
+                             NavigatorOutput& out) noexcept {
   out.has_plan_request = true;
-  out.plan_request = PlanRequest{id,
-                                 in.localization.pose,
-                                 status_.goal.pose,
-                                 status_.goal.tolerance_xy_m,
-                                 with_obstacles,
-                                 in.now_ns};
+  out.plan_request = next_request(with_obstacles, in);
+  const std::uint32_t id = out.plan_request.id;
   outstanding_id_ = id;
   outstanding_since_ns_ = in.now_ns;
   last_request_ns_ = in.now_ns;
   any_request_ = true;
-  ++status_.plan_requests;
 }
 
 Navigator::Loc Navigator::classify(const NavigatorInput& in) const noexcept {
@@ -430,17 +435,14 @@ void Navigator::arm_improvement(bool on, std::int64_t now_ns) noexcept {
 void Navigator::request_improvement(const NavigatorInput& in, NavigatorOutput& out) noexcept {
   // Not an outstanding request: it does not count towards the replan interval, and a replan
   // needed meanwhile is sent at once (the improvement's answer is then stale).
-  const std::uint32_t id = next_request_id_++;
-  if (next_request_id_ == 0) next_request_id_ = 1;
   out.has_plan_request = true;
-  out.plan_request = PlanRequest{
-      id,   in.localization.pose, status_.goal.pose, status_.goal.tolerance_xy_m, true, in.now_ns,
-      true, status_.path_id};
-  improve_id_ = id;
+  out.plan_request = next_request(true, in);
+  out.plan_request.improve = true;
+  out.plan_request.current_path_id = status_.path_id;
+  improve_id_ = out.plan_request.id;
   improve_since_ns_ = in.now_ns;
   ++improve_attempts_;
   improve_at_ns_ = in.now_ns + to_ns(options_.improve_interval_s);
-  ++status_.plan_requests;
   ++status_.improve_requests;
 }
 

@@ -265,6 +265,9 @@ class Navigator {
   void fail(Reason r, std::int64_t now_ns, NavigatorOutput& out) noexcept;
   void finish_goal_reached(const NavigatorInput& in, NavigatorOutput& out) noexcept;
   void reset_goal_counters() noexcept;
+  /// A new request id and the request from the current pose to the active goal (counted in
+  /// status_.plan_requests).
+  PlanRequest next_request(bool with_obstacles, const NavigatorInput& in) noexcept;
   void request_plan(bool with_obstacles, const NavigatorInput& in, NavigatorOutput& out) noexcept;
   Loc classify(const NavigatorInput& in) const noexcept;
   bool lost_debounced(const NavigatorInput& in) noexcept;
