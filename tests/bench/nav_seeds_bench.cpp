@@ -10,6 +10,15 @@
 //                  largest in the map/plan thread's CPU time (what load does not inflate)
 //   improves, improves_taken, improve_cpu_max_ms   the anytime improvements after replans
 //                  (not in the replan figures: the robot does not wait for them)
+//   route_bound_mps        mean over the runs of the best average speed the route the robot
+//                  drove allows (its true trajectory; core/planning/route_time.h: the run's
+//                  band controller limits, the turns in place at start and goal included)
+//   route_bound_noturn_mps the same if the turns at the ends were free (length / drive time)
+//   speed_of_bound mean of avg_speed / route_bound_mps: 1 would be a perfect robot
+//   route_bound_errors     runs whose route could not be timed (no horizontal motion, ...)
+//   route_bound_rate_only_mps  route_bound_mps with the turns limited by the yaw rate alone
+//                  (turn_rate_fraction 1, no lateral acceleration limit): how much of the
+//                  bound the two comfort limits of the curvature cap decide
 // A table per task is also printed on stderr. INCLINE_NAV_SEEDS=N runs seeds 1..N instead;
 // INCLINE_NAV_MAP=DIR runs on that map directory instead of the true maps (e.g. the map the
 // demo's mapping tour built: out/demo/map).
@@ -25,6 +34,8 @@
 
 #include "core/controller/map_bundle.h"
 #include "core/controller/nav_run.h"
+#include "core/controller/options.h"
+#include "core/planning/route_time.h"
 #include "drivers/sim/task.h"
 #include "rt/alloc_guard.h"
 
@@ -33,6 +44,7 @@ namespace {
 using namespace incline;
 using namespace incline::core::controller;
 namespace service = incline::core::service;
+namespace planning = incline::core::planning;
 namespace fs = std::filesystem;
 
 const std::string kTasks = std::string(INCLINE_SOURCE_DIR) + "/config/tasks/";
@@ -58,6 +70,48 @@ const MapBundle& run_maps() {
   return maps;
 }
 
+/// The route-time limits of the run's band controller (config → controller_options(), as the
+/// run maps them). The lateral acceleration and turn-rate fraction have no counterpart in the
+/// controller's options: route_time's defaults (1.0 m/s², 0.8).
+planning::RouteTimeOptions route_limits(const NavRunOptions& run) {
+  const auto ctl = controller_options(run.config, Mode::kNavigate).local_planner.control;
+  planning::RouteTimeOptions o;
+  o.max_speed_mps = ctl.max_speed_mps;
+  o.max_accel_mps2 = ctl.max_accel_mps2;
+  o.max_decel_mps2 = ctl.max_decel_mps2;
+  o.max_yaw_rate_radps = ctl.max_turn_rate_radps;
+  o.max_yaw_accel_radps2 = ctl.max_turn_accel_radps2;
+  o.max_slope_rad = ctl.max_slope_rad;
+  o.slope_speed_factor = ctl.slope_speed_factor;
+  return o;
+}
+
+/// The least time for the route the robot drove: its true trajectory over the report's window
+/// (the first control cycle to the last goal reached), from the true start heading to the last
+/// goal's heading (within its tolerance). Intermediate goals' stops are not counted.
+planning::RouteTime driven_route_time(const NavRunResult& r,
+                                      const drivers::sim::NavigationSpec& nav,
+                                      const planning::RouteTimeOptions& o) {
+  std::vector<planning::RoutePoint> route;
+  route.reserve(r.trace.size());
+  const double t_end = r.trace.empty() ? 0.0 : r.trace.front().t_s + r.report.time_s + 1e-9;
+  for (const auto& s : r.trace) {
+    if (s.t_s > t_end) break;
+    route.push_back({s.truth.x_m, s.truth.y_m, s.truth.z_m});
+  }
+  planning::RouteEnds ends;
+  ends.start_yaw_rad = r.trace.empty() ? 0.0 : r.trace.front().truth.yaw_rad;
+  ends.goal_yaw_rad = nav.goals.back().pose.yaw_rad;
+  ends.goal_yaw_tolerance_rad = nav.goals.back().tolerance_yaw_rad;
+  return planning::route_time(route, ends, o);
+}
+
+double mean(const std::vector<double>& v) {
+  double m = 0.0;
+  for (double x : v) m += x;
+  return v.empty() ? 0.0 : m / static_cast<double>(v.size());
+}
+
 double median(std::vector<double> v) {
   if (v.empty()) return 0.0;
   std::sort(v.begin(), v.end());
@@ -79,10 +133,19 @@ void BM_TaskSeeds(benchmark::State& state, const std::string& name) {
     std::vector<double> speeds, first_ms, replan_ms, replan_cpu_ms;
     std::uint64_t improves = 0, improves_taken = 0;
     double improve_cpu_max_ms = 0.0;
-    std::fprintf(stderr, "%s: seed outcome time_s distance_m speed_mps replans\n", name.c_str());
+    std::vector<double> bounds, bounds_noturn, of_bound, bounds_rate;
+    int bound_errors = 0;
+    std::fprintf(stderr,
+                 "%s: seed outcome time_s distance_m speed_mps replans | bound_mps noturn_mps "
+                 "drive_s start_turn_s goal_turn_s min_cap_mps rate_only_mps rise_m\n",
+                 name.c_str());
     for (int seed = 1; seed <= seeds; ++seed) {
       task->seed = static_cast<std::uint64_t>(seed);
       NavRunOptions o;
+      const planning::RouteTimeOptions limits = route_limits(o);
+      planning::RouteTimeOptions rate_only = limits;
+      rate_only.turn_rate_fraction = 1.0;
+      rate_only.max_lateral_accel_mps2 = 1e6;
       auto r = run_navigation(*task, run_maps(), o);
       if (!r) {
         state.SkipWithError(r.error().c_str());
@@ -111,13 +174,33 @@ void BM_TaskSeeds(benchmark::State& state, const std::string& name) {
           replan_cpu_ms.push_back(p.cpu_ms);
         }
       }
-      std::fprintf(stderr, "%s: %2d %-10s %6.1f %6.2f %5.2f %llu\n", name.c_str(), seed,
-                   service::to_string(rep.outcome), rep.time_s, rep.distance_m, rep.avg_speed_mps,
-                   static_cast<unsigned long long>(rep.planning.replans));
+      const planning::RouteTime rt = driven_route_time(*r, *task->navigation, limits);
+      const planning::RouteTime rt_rate = driven_route_time(*r, *task->navigation, rate_only);
+      double z_lo = 0.0, z_hi = 0.0;  // the climb, to see the ramp in the route
+      for (std::size_t i = 0; i < r->trace.size(); ++i) {
+        const double z = r->trace[i].truth.z_m;
+        z_lo = i == 0 ? z : std::min(z_lo, z);
+        z_hi = i == 0 ? z : std::max(z_hi, z);
+      }
+      if (rt.ok()) {
+        bounds.push_back(rt.bound_mps);
+        bounds_rate.push_back(rt_rate.bound_mps);
+        bounds_noturn.push_back(rt.bound_noturn_mps);
+        of_bound.push_back(rep.avg_speed_mps / rt.bound_mps);
+      } else {
+        ++bound_errors;
+        std::fprintf(stderr, "%s: seed %d: route bound: %s\n", name.c_str(), seed,
+                     planning::to_string(rt.status));
+      }
+      std::fprintf(stderr,
+                   "%s: %2d %-10s %6.1f %6.2f %5.2f %llu | %5.3f %5.3f %6.2f %5.2f %5.2f %5.3f "
+                   "%5.3f %5.2f\n",
+                   name.c_str(), seed, service::to_string(rep.outcome), rep.time_s, rep.distance_m,
+                   rep.avg_speed_mps, static_cast<unsigned long long>(rep.planning.replans),
+                   rt.bound_mps, rt.bound_noturn_mps, rt.drive_s, rt.start_turn_s, rt.goal_turn_s,
+                   rt.min_cap_mps, rt_rate.bound_mps, z_hi - z_lo);
     }
-    double mean_speed = 0.0;
-    for (double v : speeds) mean_speed += v;
-    mean_speed /= static_cast<double>(speeds.size());
+    const double mean_speed = mean(speeds);
     state.counters["runs"] = seeds;
     state.counters["success"] = static_cast<double>(ok) / seeds;
     state.counters["collisions"] = static_cast<double>(collisions);
@@ -133,6 +216,11 @@ void BM_TaskSeeds(benchmark::State& state, const std::string& name) {
     state.counters["improves"] = static_cast<double>(improves);
     state.counters["improves_taken"] = static_cast<double>(improves_taken);
     state.counters["improve_cpu_max_ms"] = improve_cpu_max_ms;
+    state.counters["route_bound_mps"] = mean(bounds);
+    state.counters["route_bound_noturn_mps"] = mean(bounds_noturn);
+    state.counters["speed_of_bound"] = mean(of_bound);
+    state.counters["route_bound_errors"] = bound_errors;
+    state.counters["route_bound_rate_only_mps"] = mean(bounds_rate);
     state.counters["deadline_misses"] = static_cast<double>(misses);
     state.counters["heap_allocs"] = static_cast<double>(allocs);
     state.counters["alloc_guard"] = rt::AllocCounter::hook_installed() ? 1 : 0;
