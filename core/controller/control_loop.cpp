@@ -429,6 +429,7 @@ void ControlLoop::follow(std::uint32_t path_id, const navigator::Goal& goal, dou
 
 void ControlLoop::stage_band(const rt::CycleInfo& c) noexcept {
   const double dt_s = static_cast<double>(c.period_ns) * kNsToS;
+  emergency_brake_ = false;  // set by the keep-clear filter below
   if (o_.mode == Mode::kMapping) {
     if (ch_.joystick.fetch()) joystick_ = ch_.joystick.read_buffer();
     // A stick that stopped talking means stop (as a wireless joystick's dead-man switch).
@@ -473,6 +474,7 @@ void ControlLoop::stage_band(const rt::CycleInfo& c) noexcept {
         local_->keep_clear(static_cast<double>(now_ns_) * kNsToS, pose_,
                            {requested_.v_mps, requested_.w_radps}, current, *clearance_, dt_s);
     requested_ = {k.cmd.linear_mps, k.cmd.angular_radps};
+    emergency_brake_ = k.emergency_brake;
   }
 }
 
@@ -502,6 +504,7 @@ void ControlLoop::stage_safety(const rt::CycleInfo&) noexcept {
   in.driver_fault_flags = flags;
   in.driver_fault_since_ns = (flags & kFaultSegway) != 0 ? s.fault_since_ns : 0;
   in.operator_stop = operator_.stop_latched || shutdown_.requested();
+  in.emergency_brake = emergency_brake_;
   safety_out_ = safety_->step(in);
   if (shutdown_.requested() && !shutdown_.done()) {
     if (shutdown_.step(now_ns_, s.v_mps, s.w_radps)) {

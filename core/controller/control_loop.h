@@ -215,6 +215,7 @@ class ControlLoop {
   std::uint32_t local_path_id_ = 0;
   service::OperatorState operator_;
   safety::VelocityCommand requested_;
+  bool emergency_brake_ = false;  ///< this cycle's request brakes for a near obstacle
   safety::SafetyOutput safety_out_;
   std::uint64_t last_misses_ = 0;
   bool deadline_missed_ = false;

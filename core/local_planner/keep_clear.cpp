@@ -30,6 +30,10 @@ Expected<void> KeepClear::init(const KeepClearOptions& o) {
   if (!pos(o.escape_speed_mps) || !pos(o.escape_turn_rate_radps)) {
     return Error{"keep_clear: escape_speed_mps and escape_turn_rate_radps must be > 0"};
   }
+  if (!pos(o.brake_decel_mps2) || !pos(o.reaction_s) ||
+      !(std::isfinite(o.emergency_margin_m) && o.emergency_margin_m >= 0.0)) {
+    return Error{"keep_clear: brake_decel_mps2 and reaction_s must be > 0, emergency_margin_m >= 0"};
+  }
   if (!pos(o.room_m) || !pos(o.accel_mps2) || !pos(o.decel_mps2) || !pos(o.gradient_step_m)) {
     return Error{"keep_clear: room_m, accel_mps2, decel_mps2 and gradient_step_m must be > 0"};
   }
@@ -46,9 +50,30 @@ void KeepClear::reset() noexcept {
   last_approach_s_ = 0.0;
 }
 
+bool KeepClear::emergency_brake(double gap, const VelocityCommand& cur,
+                                const VelocityCommand& cmd) const noexcept {
+  const double v = std::fabs(cur.linear_mps);
+  const bool braking = std::fabs(cmd.linear_mps) < v && cmd.linear_mps * cur.linear_mps >= 0.0;
+  if (!braking || !std::isfinite(gap)) return false;
+  const double stop_m = v * o_.reaction_s + v * v / (2.0 * o_.brake_decel_mps2);
+  return gap < stop_m + o_.emergency_margin_m;
+}
+
 KeepClearOutput KeepClear::step(double now_s, const Pose2D& robot, const VelocityCommand& req,
                                 const VelocityCommand& cur, const ClearanceMap& c,
                                 double dt_s) noexcept {
+  KeepClearOutput out = step_filter(now_s, robot, req, cur, c, dt_s);
+  out.emergency_brake = o_.enabled && emergency_brake(out.gap_m, cur, out.cmd);
+  // A stop (asked for, or the yield's hold) inside the stopping distance: zero at once, so
+  // the base brakes at its own limit from this cycle on instead of following a ramp.
+  if (out.emergency_brake && want_stop_) out.cmd.linear_mps = 0.0;
+  return out;
+}
+
+KeepClearOutput KeepClear::step_filter(double now_s, const Pose2D& robot,
+                                       const VelocityCommand& req, const VelocityCommand& cur,
+                                       const ClearanceMap& c, double dt_s) noexcept {
+  want_stop_ = req.linear_mps == 0.0;
   KeepClearOutput out;
   out.cmd = req;
   out.time_to_contact_s = std::numeric_limits<double>::infinity();
@@ -139,6 +164,7 @@ KeepClearOutput KeepClear::step(double now_s, const Pose2D& robot, const Velocit
       (out.time_to_contact_s < o_.yield_time_s || gap < o_.back_off_gap_m) &&
       want.linear_mps * along < 0.0) {
     want.linear_mps = 0.0;  // the requested motion closes the gap: hold
+    want_stop_ = true;
   }
   // Within the base's acceleration limits.
   const bool slowing = std::fabs(want.linear_mps) < std::fabs(cur.linear_mps) ||

@@ -51,6 +51,13 @@ struct KeepClearOptions {
   double accel_mps2 = 0.5;
   double decel_mps2 = 2.0;
   double gradient_step_m = 0.05;  ///< finite differences of the clearance
+  /// Emergency braking: when the command brakes and the gap is inside the distance a brake
+  /// at brake_decel_mps2 (the base's normal braking limit) needs — v·reaction_s + v²/(2·
+  /// brake_decel_mps2) — plus emergency_margin_m, the output asks the safety supervisor not
+  /// to ramp the braking (a person appearing close: every centimetre of stopping counts).
+  double brake_decel_mps2 = 1.0;
+  double reaction_s = 0.15;  ///< latency: half the rate window plus a cycle or so
+  double emergency_margin_m = 0.1;
 };
 
 enum class KeepClearState : std::uint8_t {
@@ -66,6 +73,9 @@ struct KeepClearOutput {
   double gap_m = 0.0;              ///< footprint to the nearest obstacle
   double closing_speed_mps = 0.0;  ///< the obstacle's own closing speed (window estimate)
   double time_to_contact_s = 0.0;  ///< gap / total closing speed (inf when not closing)
+  /// The command brakes with an obstacle inside the normal stopping distance (see
+  /// KeepClearOptions::brake_decel_mps2): brake at the base's limit, unramped.
+  bool emergency_brake = false;
 };
 
 class KeepClear {
@@ -81,6 +91,11 @@ class KeepClear {
                        const VelocityCommand& current, const ClearanceMap& clearance,
                        double dt_s) noexcept;
 
+  /// Whether braking from `current` to `command` with `gap_m` of free space left is an
+  /// emergency (see KeepClearOptions::brake_decel_mps2). Real-time safe.
+  [[nodiscard]] bool emergency_brake(double gap_m, const VelocityCommand& current,
+                                     const VelocityCommand& command) const noexcept;
+
   [[nodiscard]] const KeepClearOptions& options() const noexcept { return o_; }
 
   static constexpr std::size_t kHistory = 128;  ///< samples kept (window / period must fit)
@@ -92,12 +107,17 @@ class KeepClear {
     double own_closed_m = 0.0;  // cumulative closing explained by the robot's own motion
   };
 
+  KeepClearOutput step_filter(double now_s, const Pose2D& robot, const VelocityCommand& requested,
+                              const VelocityCommand& current, const ClearanceMap& clearance,
+                              double dt_s) noexcept;
+
   KeepClearOptions o_;
   std::array<Sample, kHistory> hist_{};
   std::size_t head_ = 0;  // next slot
   std::size_t count_ = 0;
   double own_closed_m_ = 0.0;
   bool approached_ = false;
+  bool want_stop_ = false;  // this cycle's wanted forward speed is zero (a stop or a hold)
   double last_approach_s_ = 0.0;
 };
 

@@ -26,6 +26,7 @@ Expected<void> LocalPlanner::init(const LocalPlannerOptions& o) {
   k.robot_radius_m = o.band.robot_radius_m;
   k.accel_mps2 = c.max_accel_mps2;
   k.decel_mps2 = c.emergency_decel_mps2;
+  k.brake_decel_mps2 = c.max_decel_mps2;
   // Out of the obstacle far enough for the band's first bubble.
   k.escape_gap_m = std::max(k.escape_gap_m, o.band.min_bubble_radius_m + 0.01);
   if (auto r = keep_clear_.init(k); !r) return r;

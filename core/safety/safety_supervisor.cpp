@@ -135,7 +135,7 @@ CauseSet SafetySupervisor::evaluate(const SafetyInput& in,
   return set;
 }
 
-VelocityCommand SafetySupervisor::limit(const VelocityCommand& req,
+VelocityCommand SafetySupervisor::limit(const VelocityCommand& req, bool emergency_brake,
                                         SafetyOutput& out) const noexcept {
   const SafetyOptions& o = options_;
   double v = req.v_mps;
@@ -167,6 +167,19 @@ VelocityCommand SafetySupervisor::limit(const VelocityCommand& req,
   const bool braking = std::abs(v) < std::abs(last_.v_mps) && v * last_.v_mps >= 0.0;
   const double lim_v = (braking ? o.max_decel_mps2 : o.max_accel_mps2) * dt;
   const double lim_w = o.max_yaw_accel_radps2 * dt;
+  if (emergency_brake && braking && std::abs(dv) > lim_v) {
+    // Braking for an obstacle: the command falls at once and the base brakes at its own
+    // limit (its deceleration ramp, as in a stop) — a ramp at max_decel_mps2 would add
+    // v²/(2·max_decel) of travel the obstacle may not leave. Turning harder stays limited.
+    const bool w_slowing = std::abs(w) <= std::abs(last_.w_radps) && w * last_.w_radps >= 0.0;
+    if (!w_slowing) {
+      const double wc = last_.w_radps + std::clamp(dw, -lim_w, lim_w);
+      out.accel_limited = wc != w;
+      w = wc;
+    }
+    out.emergency_braked = true;
+    return {v, w};
+  }
   if (o.preserve_curvature) {
     double s = 1.0;
     if (std::abs(dv) > lim_v) s = std::min(s, lim_v / std::abs(dv));
@@ -242,9 +255,10 @@ SafetyOutput SafetySupervisor::step(const SafetyInput& in) noexcept {
 
   out.state = state_;
   if (state_ == SafetyState::kRunning) {
-    out.command = limit(in.requested, out);
+    out.command = limit(in.requested, in.emergency_brake, out);
     if (out.speed_limited) ++stats_.speed_limited_cycles;
     if (out.accel_limited) ++stats_.accel_limited_cycles;
+    if (out.emergency_braked) ++stats_.emergency_brake_cycles;
   } else {
     out.command = {};
   }

@@ -98,6 +98,11 @@ struct SafetyInput {
   /// When the driver raised its fault (0 or later than now: taken as now).
   std::int64_t driver_fault_since_ns = 0;
   bool operator_stop = false;
+  /// The local planner brakes for an obstacle inside the normal stopping distance (a person
+  /// appearing close, a band broken by it): braking is not ramped at max_decel_mps2 — the
+  /// command may fall at once, and the base brakes at its own limit, as in a stop. Speeding up
+  /// and turning harder stay limited.
+  bool emergency_brake = false;
 };
 
 enum class SafetyState : std::uint8_t {
@@ -112,6 +117,7 @@ struct SafetyOutput {
   CauseSet causes = 0;  ///< causes active this cycle
   bool speed_limited = false;
   bool accel_limited = false;
+  bool emergency_braked = false;  ///< braking passed unramped (emergency_brake)
 };
 
 /// One stop cause, from its appearance to the release of the stop.
@@ -134,6 +140,7 @@ struct SafetyStats {
   std::uint64_t events_overwritten = 0;
   std::uint64_t speed_limited_cycles = 0;
   std::uint64_t accel_limited_cycles = 0;
+  std::uint64_t emergency_brake_cycles = 0;  ///< cycles braking unramped (emergency_brake)
   std::int64_t max_latency_ns = 0;
   std::uint64_t over_budget = 0;  ///< events whose latency exceeded the budget
 };
@@ -156,7 +163,8 @@ class SafetySupervisor {
 
  private:
   CauseSet evaluate(const SafetyInput& in, std::int64_t (&cause_ns)[kCauseCount]) noexcept;
-  VelocityCommand limit(const VelocityCommand& req, SafetyOutput& out) const noexcept;
+  VelocityCommand limit(const VelocityCommand& req, bool emergency_brake,
+                        SafetyOutput& out) const noexcept;
   StopEvent* find(std::uint64_t seq) noexcept;
   void record(StopCause c, std::int64_t cause_ns, const SafetyInput& in) noexcept;
 
