@@ -30,9 +30,13 @@ Expected<void> KeepClear::init(const KeepClearOptions& o) {
   if (!pos(o.escape_speed_mps) || !pos(o.escape_turn_rate_radps)) {
     return Error{"keep_clear: escape_speed_mps and escape_turn_rate_radps must be > 0"};
   }
+  if (!pos(o.back_off_time_s) || !(std::isfinite(o.stop_path_gap_m) && o.stop_path_gap_m >= 0.0)) {
+    return Error{"keep_clear: back_off_time_s must be > 0 and stop_path_gap_m >= 0"};
+  }
   if (!pos(o.brake_decel_mps2) || !pos(o.reaction_s) ||
       !(std::isfinite(o.emergency_margin_m) && o.emergency_margin_m >= 0.0)) {
-    return Error{"keep_clear: brake_decel_mps2 and reaction_s must be > 0, emergency_margin_m >= 0"};
+    return Error{
+        "keep_clear: brake_decel_mps2 and reaction_s must be > 0, emergency_margin_m >= 0"};
   }
   if (!pos(o.room_m) || !pos(o.accel_mps2) || !pos(o.decel_mps2) || !pos(o.gradient_step_m)) {
     return Error{"keep_clear: room_m, accel_mps2, decel_mps2 and gradient_step_m must be > 0"};
@@ -59,13 +63,30 @@ bool KeepClear::emergency_brake(double gap, const VelocityCommand& cur,
   return gap < stop_m + o_.emergency_margin_m;
 }
 
+bool KeepClear::stop_path_free(const ClearanceMap& c, const Pose2D& robot, double dir,
+                               double v) const noexcept {
+  const double d = v * o_.reaction_s + v * v / (2.0 * o_.brake_decel_mps2);
+  const double hx = dir * std::cos(robot.yaw_rad);
+  const double hy = dir * std::sin(robot.yaw_rad);
+  const double step = std::max(0.01, o_.gradient_step_m);
+  for (double s = step; s < d + step; s += step) {
+    const double t = std::min(s, d);
+    if (c.clearance_m(robot.x_m + t * hx, robot.y_m + t * hy) - o_.robot_radius_m <=
+        o_.stop_path_gap_m) {
+      return false;
+    }
+  }
+  return true;
+}
+
 KeepClearOutput KeepClear::step(double now_s, const Pose2D& robot, const VelocityCommand& req,
                                 const VelocityCommand& cur, const ClearanceMap& c,
                                 double dt_s) noexcept {
   KeepClearOutput out = step_filter(now_s, robot, req, cur, c, dt_s);
   out.emergency_brake = o_.enabled && emergency_brake(out.gap_m, cur, out.cmd);
-  // A stop (asked for, or the yield's hold) inside the stopping distance: zero at once, so
-  // the base brakes at its own limit from this cycle on instead of following a ramp.
+  // A stop (asked for, the yield's hold, or a back-off the other way) inside the stopping
+  // distance: zero at once, so the base brakes at its own limit from this cycle on instead
+  // of following a ramp.
   if (out.emergency_brake && want_stop_) out.cmd.linear_mps = 0.0;
   return out;
 }
@@ -73,7 +94,7 @@ KeepClearOutput KeepClear::step(double now_s, const Pose2D& robot, const Velocit
 KeepClearOutput KeepClear::step_filter(double now_s, const Pose2D& robot,
                                        const VelocityCommand& req, const VelocityCommand& cur,
                                        const ClearanceMap& c, double dt_s) noexcept {
-  want_stop_ = req.linear_mps == 0.0;
+  want_stop_ = req.linear_mps == 0.0 || req.linear_mps * cur.linear_mps < 0.0;
   KeepClearOutput out;
   out.cmd = req;
   out.time_to_contact_s = std::numeric_limits<double>::infinity();
@@ -139,10 +160,23 @@ KeepClearOutput KeepClear::step_filter(double now_s, const Pose2D& robot,
   if (yielding) {
     // Whatever was asked, do not close in on the obstacle; back away when close.
     out.state = KeepClearState::kYielding;
-    if (gap < o_.back_off_gap_m && room()) {
-      want = {dir * o_.back_off_speed_mps, 0.0};
+    const bool way_out = room();
+    if (way_out && (gap < o_.back_off_gap_m || out.time_to_contact_s < o_.back_off_time_s)) {
       out.state = KeepClearState::kBackingOff;
-      backing = true;
+      // Already driving away faster than the back-off would: keep the band's command.
+      if (!(req.linear_mps * dir > o_.back_off_speed_mps)) {
+        want = {dir * o_.back_off_speed_mps, 0.0};
+        backing = true;
+      }
+    }
+    // Driving the way out already: not slower than now. The band slows for the clearance the
+    // obstacle leaves, and slowing lets a person walking along the robot's side catch up
+    // with it. Only while a stop from this speed straight on stays in free space.
+    const double away_mps = dir * cur.linear_mps;
+    if (way_out && away_mps > 0.0 && dir * want.linear_mps < away_mps &&
+        stop_path_free(c, robot, dir, away_mps)) {
+      want.linear_mps = dir * away_mps;
+      out.state = KeepClearState::kBackingOff;
     }
   } else if (held && gap < o_.escape_gap_m && gn > 1e-9) {
     out.state = KeepClearState::kEscaping;
@@ -164,8 +198,8 @@ KeepClearOutput KeepClear::step_filter(double now_s, const Pose2D& robot,
       (out.time_to_contact_s < o_.yield_time_s || gap < o_.back_off_gap_m) &&
       want.linear_mps * along < 0.0) {
     want.linear_mps = 0.0;  // the requested motion closes the gap: hold
-    want_stop_ = true;
   }
+  want_stop_ = want.linear_mps == 0.0 || want.linear_mps * cur.linear_mps < 0.0;
   // Within the base's acceleration limits.
   const bool slowing = std::fabs(want.linear_mps) < std::fabs(cur.linear_mps) ||
                        want.linear_mps * cur.linear_mps < 0.0;

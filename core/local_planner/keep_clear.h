@@ -11,8 +11,10 @@
 //   - an obstacle closing faster than approach_speed_mps within watch_gap_m is approaching;
 //     while it is (and hold_s after), the robot yields: when the time to contact is below
 //     yield_time_s it no longer drives towards the obstacle (decelerating at decel_mps2);
-//   - when the gap is below back_off_gap_m it backs away along its heading (forwards or in
-//     reverse, whichever opens the gap) at back_off_speed_mps, if the heading points away
+//   - when the gap is below back_off_gap_m, or the time to contact below back_off_time_s, it
+//     backs away along its heading (forwards or in reverse, whichever opens the gap) at
+//     back_off_speed_mps — or keeps the faster speed it already drives away at, as long as
+//     a stop from it straight on stays in free space — if the heading points away
 //     from the obstacle well enough (min_alignment) and there is room to do so;
 //   - held (zero command) with the footprint on an obstacle of the costmap, it creeps out the
 //     same way (escape_gap_m): the band cannot start from inside an obstacle.
@@ -37,9 +39,15 @@ struct KeepClearOptions {
   double yield_time_s = 1.2;         ///< time to contact below which the robot stops closing in
   double back_off_gap_m = 0.2;       ///< gap below which the robot backs away
   double back_off_speed_mps = 0.25;  ///< backing-off speed (within the base's reverse limit)
-  double hold_s = 0.6;               ///< the yield lasts this long after the last approach seen
-  double min_alignment = 0.3;        ///< |cos(heading, escape direction)| needed to back off
-  double room_m = 0.15;              ///< backing off needs this much more gap at this distance
+  /// ... and when the time to contact is below this (a fast walker: at a gap of
+  /// back_off_gap_m it would be too late to get out of its way at the base's acceleration).
+  double back_off_time_s = 0.8;
+  /// Driving the way out already, the robot keeps its speed while a stop from it straight
+  /// on leaves at least this gap (see stop_path_free()).
+  double stop_path_gap_m = 0.02;
+  double hold_s = 0.6;         ///< the yield lasts this long after the last approach seen
+  double min_alignment = 0.3;  ///< |cos(heading, escape direction)| needed to back off
+  double room_m = 0.15;        ///< backing off needs this much more gap at this distance
   /// Held (a zero command) with a gap below this — the costmap puts the footprint on an
   /// obstacle, so the band cannot start (after a relocalization, or pushed by a person) — the
   /// robot creeps out along its heading at escape_speed_mps, whatever approaches or not.
@@ -107,6 +115,10 @@ class KeepClear {
     double own_closed_m = 0.0;  // cumulative closing explained by the robot's own motion
   };
 
+  /// Whether a stop from `v_mps` straight along `dir` (±1: forwards or in reverse) — the
+  /// reaction and a brake at brake_decel_mps2 — keeps the footprint stop_path_gap_m clear.
+  bool stop_path_free(const ClearanceMap& c, const Pose2D& robot, double dir,
+                      double v_mps) const noexcept;
   KeepClearOutput step_filter(double now_s, const Pose2D& robot, const VelocityCommand& requested,
                               const VelocityCommand& current, const ClearanceMap& clearance,
                               double dt_s) noexcept;
@@ -117,7 +129,7 @@ class KeepClear {
   std::size_t count_ = 0;
   double own_closed_m_ = 0.0;
   bool approached_ = false;
-  bool want_stop_ = false;  // this cycle's wanted forward speed is zero (a stop or a hold)
+  bool want_stop_ = false;  // this cycle wants zero forward speed or the other way
   double last_approach_s_ = 0.0;
 };
 

@@ -870,6 +870,126 @@ TEST(KeepClear, BackingOffRespectsTheAccelerationLimit) {
   EXPECT_TRUE(backed);
 }
 
+TEST(KeepClear, EmergencyBrakeOnBothSidesOfTheStoppingDistance) {
+  // v·reaction + v²/(2·brake_decel) + margin at 0.6 m/s: 0.09 + 0.18 + 0.1 = 0.37 m.
+  KeepClearOptions o;
+  o.reaction_s = 0.15;
+  o.brake_decel_mps2 = 1.0;
+  o.emergency_margin_m = 0.1;
+  KeepClear kc;
+  ASSERT_TRUE(kc.init(o).ok());
+  const VelocityCommand cur{0.6, 0.0};
+  EXPECT_TRUE(kc.emergency_brake(0.36, cur, {0.5, 0.0}));
+  EXPECT_FALSE(kc.emergency_brake(0.38, cur, {0.5, 0.0}));
+  EXPECT_FALSE(kc.emergency_brake(0.1, cur, {0.6, 0.0}));  // not braking
+  EXPECT_FALSE(kc.emergency_brake(0.1, cur, {0.7, 0.0}));
+  EXPECT_TRUE(kc.emergency_brake(0.36, {-0.6, 0.0}, {-0.5, 0.0}));  // braking in reverse
+  EXPECT_FALSE(kc.emergency_brake(0.1, cur, {-0.1, 0.0}));          // reversing is not braking
+}
+
+TEST(KeepClear, AStopInsideTheStoppingDistanceIsFlaggedAsAnEmergency) {
+  // Driving at 0.6 m/s at a static obstacle and asked to stop (the band broke): flagged when
+  // the gap is inside the normal stopping distance (0.37 m), not when it is outside.
+  for (double gap : {0.30, 0.45}) {
+    KeepClearRun r;
+    r.map.centre = {0.32 + 0.25 + gap, 0.0};
+    r.cur = {0.6, 0.0};
+    const auto out = r.kc.step(0.01, r.robot, {}, r.cur, r.map, KeepClearRun::kDt);
+    EXPECT_EQ(out.emergency_brake, gap < 0.37) << gap;
+    EXPECT_EQ(out.cmd.linear_mps, 0.0) << gap;
+  }
+}
+
+TEST(KeepClear, ADrivenYieldHoldInsideTheStoppingDistanceStopsAtOnce) {
+  // Driving at 0.6 m/s at a person walking at the robot at 0.8 m/s. Seen far off, the yield's
+  // hold ramps down at decel_mps2 and is never an emergency; seen inside the normal stopping
+  // distance (0.37 m), the forward command drops to zero at once.
+  for (double start_gap : {1.0, 0.55}) {
+    KeepClearRun r;
+    r.map.centre = {0.32 + 0.25 + start_gap, 0.0};
+    r.cur = {0.6, 0.0};
+    bool ramped = false;
+    bool dropped = false;
+    for (int i = 0; i < 100 && !dropped; ++i) {
+      const VelocityCommand before = r.cur;
+      const auto out = r.step({0.6, 0.0}, -0.8);
+      if (before.linear_mps <= 0.0 || out.cmd.linear_mps >= before.linear_mps) continue;
+      if (out.emergency_brake) {
+        EXPECT_EQ(out.cmd.linear_mps, 0.0);
+        dropped = true;
+      } else {
+        EXPECT_NEAR(out.cmd.linear_mps, before.linear_mps - 2.0 * KeepClearRun::kDt, 1e-9);
+        ramped = true;
+      }
+    }
+    EXPECT_EQ(dropped, start_gap < 1.0) << start_gap;
+    EXPECT_EQ(ramped, start_gap == 1.0) << start_gap;
+  }
+}
+
+// Two discs: a walker and something else (another person, a table leg).
+class TwoDiscClearance final : public ClearanceMap {
+ public:
+  Point2D a{5.0, 0.0};
+  Point2D b{50.0, 0.0};
+  double radius_m = 0.25;
+  [[nodiscard]] double clearance_m(double x, double y) const noexcept override {
+    return std::max(
+        0.0,
+        std::min(std::hypot(x - a.x_m, y - a.y_m), std::hypot(x - b.x_m, y - b.y_m)) - radius_m);
+  }
+  [[nodiscard]] bool covers(double, double) const noexcept override { return true; }
+};
+
+TEST(KeepClear, DrivingAwayFromAWalkerKeepsTheSpeedWhileTheWayAheadIsFree) {
+  // A runner catches up from behind at 1.4 m/s; the robot drives away at 0.6 m/s and the
+  // band, seeing the clearance shrink, asks for 0.3 below a 0.4 m gap. The filter keeps 0.6
+  // while a stop from it straight ahead (0.27 m) stays in free space; with a table 0.45 m
+  // ahead at the start (0.6 m/s closes it below that within 0.3 s) it lets the band slow.
+  for (bool blocked : {false, true}) {
+    KeepClear kc;
+    ASSERT_TRUE(kc.init({}).ok());
+    TwoDiscClearance map;
+    map.a = {-(0.32 + 0.25 + 0.7), 0.0};
+    if (blocked) map.b = {0.32 + 0.25 + 0.45, 0.0};
+    Pose2D robot{0.0, 0.0, 0.0};
+    VelocityCommand cur{0.6, 0.0};
+    bool held = false;
+    for (int i = 1; i <= 60; ++i) {
+      map.a.x_m += 1.4 * KeepClearRun::kDt;
+      const double gap_behind = std::hypot(robot.x_m - map.a.x_m, robot.y_m - map.a.y_m) - 0.57;
+      const VelocityCommand band{gap_behind < 0.4 ? 0.3 : 0.6, 0.0};
+      const auto out = kc.step(i * KeepClearRun::kDt, robot, band, cur, map, KeepClearRun::kDt);
+      if (band.linear_mps < 0.6 && out.cmd.linear_mps >= 0.6 - 1e-9) {
+        held = true;
+        EXPECT_EQ(out.state, KeepClearState::kBackingOff) << i;
+      }
+      cur = out.cmd;
+      robot.x_m += cur.linear_mps * KeepClearRun::kDt;
+    }
+    EXPECT_EQ(held, !blocked);
+  }
+}
+
+TEST(KeepClear, BackOffStartsOnTheTimeToContactOnBothSides) {
+  // A stopped robot facing +x, a person walking at it from behind: at 0.8 m/s the time to
+  // contact falls below back_off_time_s (0.8 s) while the gap is still 0.4-0.55 m (> the
+  // 0.2 m gap rule); at 0.4 m/s it does not, so it only yields there.
+  for (double v : {0.8, 0.4}) {
+    KeepClearRun r;
+    r.map.centre = {-(0.32 + 0.25 + 0.75), 0.0};
+    bool backed_early = false;
+    for (int i = 0; i < 300; ++i) {
+      const auto out = r.step({}, v);
+      if (out.gap_m > 0.4 && out.gap_m < 0.55 && out.state == KeepClearState::kBackingOff) {
+        backed_early = true;
+        EXPECT_GT(out.cmd.linear_mps, 0.0);  // forwards, away from it
+      }
+    }
+    EXPECT_EQ(backed_early, v > 0.6) << v;
+  }
+}
+
 TEST(KeepClear, BadOptionsAreRejected) {
   KeepClear kc;
   EXPECT_TRUE(kc.init({}).ok());

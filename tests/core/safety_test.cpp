@@ -156,6 +156,51 @@ TEST_F(SafetyTest, AccelerationLimitsOnBothSides) {
   EXPECT_NEAR(o.command.w_radps, 0.030, 1e-12);
 }
 
+TEST_F(SafetyTest, EmergencyBrakeDropsTheSpeedAtOnceOnlyWhenFlagged) {
+  arm();
+  settle({0.8, 0.2});
+  // Not flagged: braking ramps at max_decel (0.01 per cycle), the arc kept.
+  in.requested = {0.0, 0.0};
+  in.emergency_brake = false;
+  auto o = step();
+  EXPECT_TRUE(o.accel_limited);
+  EXPECT_FALSE(o.emergency_braked);
+  EXPECT_NEAR(o.command.v_mps, 0.79, 1e-12);
+  // Flagged: the command falls at once (the base brakes at its own limit), the turn too.
+  in.emergency_brake = true;
+  o = step();
+  EXPECT_TRUE(o.emergency_braked);
+  EXPECT_EQ(o.command, (VelocityCommand{0.0, 0.0}));
+  EXPECT_EQ(sup->stats().emergency_brake_cycles, 1u);
+}
+
+TEST_F(SafetyTest, EmergencyBrakeNeverSpeedsUpOrTurnsHarderUnlimited) {
+  arm();
+  settle({0.5, 0.0});
+  in.emergency_brake = true;
+  // Speeding up: still max_accel * period.
+  in.requested = {0.9, 0.0};
+  auto o = step();
+  EXPECT_FALSE(o.emergency_braked);
+  EXPECT_NEAR(o.command.v_mps, 0.505, 1e-12);
+  // Braking while turning harder: the speed falls at once, the turn stays rate-limited.
+  in.requested = {0.1, 0.5};
+  o = step();
+  EXPECT_TRUE(o.emergency_braked);
+  EXPECT_DOUBLE_EQ(o.command.v_mps, 0.1);
+  EXPECT_NEAR(o.command.w_radps, 0.015, 1e-12);
+  // A brake within the normal limit is not an emergency brake.
+  in.requested = {0.095, 0.015};
+  o = step();
+  EXPECT_FALSE(o.emergency_braked);
+  EXPECT_DOUBLE_EQ(o.command.v_mps, 0.095);
+  // Reversing through zero is not braking: limited as always.
+  in.requested = {-0.3, 0.015};
+  o = step();
+  EXPECT_FALSE(o.emergency_braked);
+  EXPECT_NEAR(o.command.v_mps, 0.085, 1e-12);
+}
+
 TEST_F(SafetyTest, AccelerationLimitKeepsTheArc) {
   arm();
   settle({0.0, 0.0});
