@@ -194,11 +194,11 @@ TEST_F(SafetyTest, EmergencyBrakeNeverSpeedsUpOrTurnsHarderUnlimited) {
   o = step();
   EXPECT_FALSE(o.emergency_braked);
   EXPECT_DOUBLE_EQ(o.command.v_mps, 0.095);
-  // Reversing through zero is not braking: limited as always.
+  // Reversing through zero is not braking: limited as always (max_accel * period).
   in.requested = {-0.3, 0.015};
   o = step();
   EXPECT_FALSE(o.emergency_braked);
-  EXPECT_NEAR(o.command.v_mps, 0.085, 1e-12);
+  EXPECT_NEAR(o.command.v_mps, 0.09, 1e-12);
 }
 
 TEST_F(SafetyTest, AccelerationLimitKeepsTheArc) {
