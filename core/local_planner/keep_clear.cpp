@@ -69,8 +69,10 @@ bool KeepClear::stop_path_free(const ClearanceMap& c, const Pose2D& robot, doubl
   const double hx = dir * std::cos(robot.yaw_rad);
   const double hy = dir * std::sin(robot.yaw_rad);
   const double step = std::max(0.01, o_.gradient_step_m);
-  for (double s = step; s < d + step; s += step) {
-    const double t = std::min(s, d);
+  if (!(d >= 0.0 && d < 10.0)) return false;  // not a speed this base can have
+  const int n = static_cast<int>(std::ceil(d / step));
+  for (int k = 1; k <= n; ++k) {
+    const double t = std::min(static_cast<double>(k) * step, d);
     if (c.clearance_m(robot.x_m + t * hx, robot.y_m + t * hy) - o_.robot_radius_m <=
         o_.stop_path_gap_m) {
       return false;
