@@ -54,18 +54,21 @@ void KeepClear::reset() noexcept {
   last_approach_s_ = 0.0;
 }
 
+double KeepClear::normal_stop_m(double v) const noexcept {
+  return v * o_.reaction_s + v * v / (2.0 * o_.brake_decel_mps2);
+}
+
 bool KeepClear::emergency_brake(double gap, const VelocityCommand& cur,
                                 const VelocityCommand& cmd) const noexcept {
   const double v = std::fabs(cur.linear_mps);
   const bool braking = std::fabs(cmd.linear_mps) < v && cmd.linear_mps * cur.linear_mps >= 0.0;
   if (!braking || !std::isfinite(gap)) return false;
-  const double stop_m = v * o_.reaction_s + v * v / (2.0 * o_.brake_decel_mps2);
-  return gap < stop_m + o_.emergency_margin_m;
+  return gap < normal_stop_m(v) + o_.emergency_margin_m;
 }
 
 bool KeepClear::stop_path_free(const ClearanceMap& c, const Pose2D& robot, double dir,
                                double v) const noexcept {
-  const double d = v * o_.reaction_s + v * v / (2.0 * o_.brake_decel_mps2);
+  const double d = normal_stop_m(v);
   const double hx = dir * std::cos(robot.yaw_rad);
   const double hy = dir * std::sin(robot.yaw_rad);
   const double step = std::max(0.01, o_.gradient_step_m);

@@ -115,6 +115,8 @@ class KeepClear {
     double own_closed_m = 0.0;  // cumulative closing explained by the robot's own motion
   };
 
+  /// The distance a stop from `v_mps` needs: reaction_s, then brake_decel_mps2.
+  double normal_stop_m(double v_mps) const noexcept;
   /// Whether a stop from `v_mps` straight along `dir` (±1: forwards or in reverse) — the
   /// reaction and a brake at brake_decel_mps2 — keeps the footprint stop_path_gap_m clear.
   bool stop_path_free(const ClearanceMap& c, const Pose2D& robot, double dir,
