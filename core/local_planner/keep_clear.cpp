@@ -54,6 +54,13 @@ void KeepClear::reset() noexcept {
   last_approach_s_ = 0.0;
 }
 
+namespace {
+/// Wanting `v` from `current`: no forward speed, or speed the other way.
+bool stops_or_reverses(double v, double current) noexcept {
+  return v == 0.0 || v * current < 0.0;
+}
+}  // namespace
+
 double KeepClear::normal_stop_m(double v) const noexcept {
   return v * o_.reaction_s + v * v / (2.0 * o_.brake_decel_mps2);
 }
@@ -87,19 +94,21 @@ bool KeepClear::stop_path_free(const ClearanceMap& c, const Pose2D& robot, doubl
 KeepClearOutput KeepClear::step(double now_s, const Pose2D& robot, const VelocityCommand& req,
                                 const VelocityCommand& cur, const ClearanceMap& c,
                                 double dt_s) noexcept {
-  KeepClearOutput out = step_filter(now_s, robot, req, cur, c, dt_s);
+  bool want_stop = false;
+  KeepClearOutput out = step_filter(now_s, robot, req, cur, c, dt_s, want_stop);
   out.emergency_brake = o_.enabled && emergency_brake(out.gap_m, cur, out.cmd);
   // A stop (asked for, the yield's hold, or a back-off the other way) inside the stopping
   // distance: zero at once, so the base brakes at its own limit from this cycle on instead
   // of following a ramp.
-  if (out.emergency_brake && want_stop_) out.cmd.linear_mps = 0.0;
+  if (out.emergency_brake && want_stop) out.cmd.linear_mps = 0.0;
   return out;
 }
 
 KeepClearOutput KeepClear::step_filter(double now_s, const Pose2D& robot,
                                        const VelocityCommand& req, const VelocityCommand& cur,
-                                       const ClearanceMap& c, double dt_s) noexcept {
-  want_stop_ = req.linear_mps == 0.0 || req.linear_mps * cur.linear_mps < 0.0;
+                                       const ClearanceMap& c, double dt_s,
+                                       bool& want_stop) noexcept {
+  want_stop = stops_or_reverses(req.linear_mps, cur.linear_mps);
   KeepClearOutput out;
   out.cmd = req;
   out.time_to_contact_s = std::numeric_limits<double>::infinity();
@@ -204,7 +213,7 @@ KeepClearOutput KeepClear::step_filter(double now_s, const Pose2D& robot,
       want.linear_mps * along < 0.0) {
     want.linear_mps = 0.0;  // the requested motion closes the gap: hold
   }
-  want_stop_ = want.linear_mps == 0.0 || want.linear_mps * cur.linear_mps < 0.0;
+  want_stop = stops_or_reverses(want.linear_mps, cur.linear_mps);
   // Within the base's acceleration limits.
   const bool slowing = std::fabs(want.linear_mps) < std::fabs(cur.linear_mps) ||
                        want.linear_mps * cur.linear_mps < 0.0;

@@ -121,9 +121,11 @@ class KeepClear {
   /// reaction and a brake at brake_decel_mps2 — keeps the footprint stop_path_gap_m clear.
   bool stop_path_free(const ClearanceMap& c, const Pose2D& robot, double dir,
                       double v_mps) const noexcept;
+  /// The filter itself; `want_stop` says whether the command it wants has zero forward
+  /// speed or the other way (what step() may drop at once in an emergency).
   KeepClearOutput step_filter(double now_s, const Pose2D& robot, const VelocityCommand& requested,
                               const VelocityCommand& current, const ClearanceMap& clearance,
-                              double dt_s) noexcept;
+                              double dt_s, bool& want_stop) noexcept;
 
   KeepClearOptions o_;
   std::array<Sample, kHistory> hist_{};
@@ -131,7 +133,6 @@ class KeepClear {
   std::size_t count_ = 0;
   double own_closed_m_ = 0.0;
   bool approached_ = false;
-  bool want_stop_ = false;  // this cycle wants zero forward speed or the other way
   double last_approach_s_ = 0.0;
 };
 

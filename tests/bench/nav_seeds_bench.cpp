@@ -139,13 +139,13 @@ void BM_TaskSeeds(benchmark::State& state, const std::string& name) {
                  "%s: seed outcome time_s distance_m speed_mps replans | bound_mps noturn_mps "
                  "drive_s start_turn_s goal_turn_s min_cap_mps rate_only_mps rise_m\n",
                  name.c_str());
+    const planning::RouteTimeOptions limits = route_limits(NavRunOptions{});
+    planning::RouteTimeOptions rate_only = limits;
+    rate_only.turn_rate_fraction = 1.0;
+    rate_only.max_lateral_accel_mps2 = 1e6;
     for (int seed = 1; seed <= seeds; ++seed) {
       task->seed = static_cast<std::uint64_t>(seed);
       NavRunOptions o;
-      const planning::RouteTimeOptions limits = route_limits(o);
-      planning::RouteTimeOptions rate_only = limits;
-      rate_only.turn_rate_fraction = 1.0;
-      rate_only.max_lateral_accel_mps2 = 1e6;
       auto r = run_navigation(*task, run_maps(), o);
       if (!r) {
         state.SkipWithError(r.error().c_str());
