@@ -41,9 +41,131 @@ Expected<void> KeepClear::init(const KeepClearOptions& o) {
   if (!pos(o.room_m) || !pos(o.accel_mps2) || !pos(o.decel_mps2) || !pos(o.gradient_step_m)) {
     return Error{"keep_clear: room_m, accel_mps2, decel_mps2 and gradient_step_m must be > 0"};
   }
+  if (o.watch_path) {
+    if (!pos(o.path_watch_m) || !pos(o.path_step_m)) {
+      return Error{"keep_clear: path_watch_m and path_step_m must be > 0"};
+    }
+    if (!(std::isfinite(o.conflict_gap_m) && o.conflict_gap_m >= 0.0) ||
+        !(std::isfinite(o.standoff_m) && o.standoff_m >= 0.0) ||
+        !(std::isfinite(o.reaction_s) && o.reaction_s >= 0.0)) {
+      return Error{"keep_clear: conflict_gap_m, standoff_m and reaction_s must be >= 0"};
+    }
+    if (!pos(o.prediction_horizon_s) || !pos(o.stop_decel_mps2) || !pos(o.min_arrival_speed_mps) ||
+        !pos(o.max_obstacle_speed_mps)) {
+      return Error{
+          "keep_clear: prediction_horizon_s, stop_decel_mps2, min_arrival_speed_mps and "
+          "max_obstacle_speed_mps must be > 0"};
+    }
+    if (!(std::isfinite(o.commit_margin_mps) && o.commit_margin_mps >= 0.0) ||
+        !(std::isfinite(o.max_oncoming_fraction) && o.max_oncoming_fraction >= -1.0 &&
+          o.max_oncoming_fraction <= 1.0)) {
+      return Error{
+          "keep_clear: commit_margin_mps must be >= 0 and max_oncoming_fraction in [-1, 1]"};
+    }
+    if (o.path_watch_m / o.path_step_m > static_cast<double>(kMaxProbes) + 1e-9) {
+      return Error{"keep_clear: path_watch_m / path_step_m must be at most 32 points"};
+    }
+  }
   o_ = o;
   reset();
   return {};
+}
+
+double KeepClear::stopping_speed(double d) const noexcept {
+  // v·t_r + v²/(2a) = d  ⇒  v = −a·t_r + √((a·t_r)² + 2·a·d).
+  const double a = o_.stop_decel_mps2;
+  const double at = a * o_.reaction_s;
+  return std::max(0.0, -at + std::sqrt(at * at + 2.0 * a * std::max(0.0, d)));
+}
+
+double KeepClear::watch_path(double now_s, const Pose2D& robot, const VelocityCommand& req,
+                             const ClearanceMap& c, std::span<const Bubble> band,
+                             double& conflict_m, Point2D& obstacle_v) noexcept {
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  conflict_m = kInf;
+  obstacle_v = {};
+  if (probe_count_ > 0 && now_s < probes_[(probe_head_ + kProbeHistory - 1) % kProbeHistory].t_s) {
+    probe_count_ = 0;  // time jump
+  }
+  // The set from about one window ago (the oldest inside it, at least half a window old).
+  const ProbeSet* old = nullptr;
+  for (std::size_t k = probe_count_; k >= 1; --k) {  // oldest first
+    const ProbeSet& s = probes_[(probe_head_ + kProbeHistory - k) % kProbeHistory];
+    if (now_s - s.t_s <= o_.rate_window_s + 1e-9) {
+      if (now_s - s.t_s >= 0.5 * o_.rate_window_s) old = &s;
+      break;
+    }
+  }
+  const double hx = std::cos(robot.yaw_rad);
+  const double hy = std::sin(robot.yaw_rad);
+  if (old != nullptr && req.linear_mps > 0.0) {
+    const double span = now_s - old->t_s;
+    // The band slows near the obstacle: count on its slowest speed, not on this one.
+    const double v_ref = o_.min_arrival_speed_mps;
+    // The obstacles' velocity, least squares over the approached points: at a point the
+    // clearance falls at v·u, u the clearance gradient there (away from the obstacle).
+    double axx = 0.0, axy = 0.0, ayy = 0.0, bx = 0.0, by = 0.0;
+    const double h = o_.gradient_step_m;
+    for (int k = 0; k < old->count; ++k) {
+      const auto ku = static_cast<std::size_t>(k);
+      const Point2D p = old->point[ku];
+      const double dx = p.x_m - robot.x_m;
+      const double dy = p.y_m - robot.y_m;
+      if (dx * hx + dy * hy <= 0.0)
+        continue;  // passed already (the robot's own spot is the
+                   // nearest-gap rule's)
+      const double now_c = c.clearance_m(p.x_m, p.y_m);
+      const double rate =
+          std::min((old->clearance_m[ku] - now_c) / span, o_.max_obstacle_speed_mps);
+      if (!(rate > o_.approach_speed_mps)) continue;
+      const double gx = c.clearance_m(p.x_m + h, p.y_m) - c.clearance_m(p.x_m - h, p.y_m);
+      const double gy = c.clearance_m(p.x_m, p.y_m + h) - c.clearance_m(p.x_m, p.y_m - h);
+      const double gn = std::hypot(gx, gy);
+      if (gn > 1e-9) {
+        const double ux = gx / gn;
+        const double uy = gy / gn;
+        axx += ux * ux;
+        axy += ux * uy;
+        ayy += uy * uy;
+        bx += rate * ux;
+        by += rate * uy;
+      }
+      const double d = std::hypot(dx, dy);
+      if (d >= conflict_m) continue;
+      // Until the footprint has passed the point (arrival + its diameter), at most the horizon.
+      const double t_pass =
+          std::min((d + 2.0 * o_.robot_radius_m) / v_ref, o_.prediction_horizon_s);
+      const double predicted_gap = now_c - o_.robot_radius_m - rate * t_pass;
+      if (predicted_gap < o_.conflict_gap_m) conflict_m = d;
+    }
+    const double det = axx * ayy - axy * axy;
+    const double tr = axx + ayy;
+    if (det > 0.05 * tr * tr) {
+      obstacle_v = {(ayy * bx - axy * by) / det, (axx * by - axy * bx) / det};
+    } else if (tr > 0.0) {
+      // All gradients alike (an obstacle straight ahead or behind): along them.
+      obstacle_v = {bx / tr, by / tr};
+    }
+  }
+  // This cycle's probes, world-fixed: along the band (or the heading) from the robot.
+  ProbeSet& s = probes_[probe_head_];
+  s.t_s = now_s;
+  s.count = 0;
+  const double step = o_.path_step_m;
+  const int n = std::min(static_cast<int>(kMaxProbes), static_cast<int>(o_.path_watch_m / step));
+  for (int k = 1; k <= n; ++k) {
+    const double along = static_cast<double>(k) * step;
+    Point2D p{robot.x_m + along * hx, robot.y_m + along * hy};
+    if (band.size() >= 2) p = BandController::point_along(band, along);
+    const auto i = static_cast<std::size_t>(s.count);
+    s.point[i] = p;
+    s.clearance_m[i] = c.clearance_m(p.x_m, p.y_m);
+    ++s.count;
+  }
+  probe_head_ = (probe_head_ + 1) % kProbeHistory;
+  probe_count_ = std::min(probe_count_ + 1, kProbeHistory);
+  if (!(conflict_m < kInf)) return kInf;
+  return stopping_speed(conflict_m - o_.standoff_m);
 }
 
 void KeepClear::reset() noexcept {
@@ -52,6 +174,10 @@ void KeepClear::reset() noexcept {
   own_closed_m_ = 0.0;
   approached_ = false;
   last_approach_s_ = 0.0;
+  probe_head_ = 0;
+  probe_count_ = 0;
+  path_mode_ = PathMode::kNone;
+  last_conflict_s_ = 0.0;
 }
 
 namespace {
@@ -92,10 +218,10 @@ bool KeepClear::stop_path_free(const ClearanceMap& c, const Pose2D& robot, doubl
 }
 
 KeepClearOutput KeepClear::step(double now_s, const Pose2D& robot, const VelocityCommand& req,
-                                const VelocityCommand& cur, const ClearanceMap& c,
-                                double dt_s) noexcept {
+                                const VelocityCommand& cur, const ClearanceMap& c, double dt_s,
+                                std::span<const Bubble> path_ahead) noexcept {
   bool want_stop = false;
-  KeepClearOutput out = step_filter(now_s, robot, req, cur, c, dt_s, want_stop);
+  KeepClearOutput out = step_filter(now_s, robot, req, cur, c, dt_s, path_ahead, want_stop);
   out.emergency_brake = o_.enabled && emergency_brake(out.gap_m, cur, out.cmd);
   // A stop (asked for, the yield's hold, or a back-off the other way) inside the stopping
   // distance: zero at once, so the base brakes at its own limit from this cycle on instead
@@ -107,11 +233,14 @@ KeepClearOutput KeepClear::step(double now_s, const Pose2D& robot, const Velocit
 KeepClearOutput KeepClear::step_filter(double now_s, const Pose2D& robot,
                                        const VelocityCommand& req, const VelocityCommand& cur,
                                        const ClearanceMap& c, double dt_s,
+                                       std::span<const Bubble> path_ahead,
                                        bool& want_stop) noexcept {
   want_stop = stops_or_reverses(req.linear_mps, cur.linear_mps);
   KeepClearOutput out;
   out.cmd = req;
   out.time_to_contact_s = std::numeric_limits<double>::infinity();
+  out.path_speed_cap_mps = std::numeric_limits<double>::infinity();
+  out.conflict_distance_m = std::numeric_limits<double>::infinity();
   if (!o_.enabled || !std::isfinite(now_s) || !std::isfinite(robot.x_m) ||
       !std::isfinite(robot.y_m) || !std::isfinite(robot.yaw_rad)) {
     return out;
@@ -121,6 +250,29 @@ KeepClearOutput KeepClear::step_filter(double now_s, const Pose2D& robot,
   const double y = robot.y_m;
   const double gap = c.clearance_m(x, y) - o_.robot_radius_m;
   out.gap_m = gap;
+  bool crossing = false;
+  if (o_.watch_path) {
+    const double cap = watch_path(now_s, robot, req, c, path_ahead, out.conflict_distance_m,
+                                  out.obstacle_velocity);
+    if (cap < std::numeric_limits<double>::infinity()) {
+      if (path_mode_ == PathMode::kNone) {
+        // Too late to stop short: cross, unless the obstacle comes the other way (driving on
+        // would close in on it).
+        const Point2D v = out.obstacle_velocity;
+        const double oncoming =
+            -(v.x_m * std::cos(robot.yaw_rad) + v.y_m * std::sin(robot.yaw_rad));
+        const bool late = cap < cur.linear_mps - o_.commit_margin_mps;
+        path_mode_ = late && oncoming <= o_.max_oncoming_fraction * std::hypot(v.x_m, v.y_m)
+                         ? PathMode::kCrossing
+                         : PathMode::kStopping;
+      }
+      last_conflict_s_ = now_s;
+    } else if (path_mode_ != PathMode::kNone && now_s - last_conflict_s_ > o_.hold_s) {
+      path_mode_ = PathMode::kNone;
+    }
+    crossing = path_mode_ == PathMode::kCrossing;
+    if (path_mode_ == PathMode::kStopping) out.path_speed_cap_mps = cap;
+  }
 
   // Escape direction: the clearance gradient (towards more free space).
   const double h = o_.gradient_step_m;
@@ -175,7 +327,9 @@ KeepClearOutput KeepClear::step_filter(double now_s, const Pose2D& robot,
     // Whatever was asked, do not close in on the obstacle; back away when close.
     out.state = KeepClearState::kYielding;
     const bool way_out = room();
-    if (way_out && (gap < o_.back_off_gap_m || out.time_to_contact_s < o_.back_off_time_s)) {
+    // Crossing a conflict seen too late, the robot drives on: the time rule does not apply.
+    if (way_out &&
+        (gap < o_.back_off_gap_m || (!crossing && out.time_to_contact_s < o_.back_off_time_s))) {
       out.state = KeepClearState::kBackingOff;
       // Already driving away faster than the back-off would: keep the band's command.
       if (!(req.linear_mps * dir > o_.back_off_speed_mps)) {
@@ -206,9 +360,11 @@ KeepClearOutput KeepClear::step_filter(double now_s, const Pose2D& robot,
       want = {0.0, e >= 0.0 ? o_.escape_turn_rate_radps : -o_.escape_turn_rate_radps};
     }
   } else {
+    apply_path_cap(out, cur, dt_s);
+    if (crossing) out.state = KeepClearState::kCrossing;
     return out;
   }
-  if (!backing && yielding &&
+  if (!backing && !crossing && yielding &&
       (out.time_to_contact_s < o_.yield_time_s || gap < o_.back_off_gap_m) &&
       want.linear_mps * along < 0.0) {
     want.linear_mps = 0.0;  // the requested motion closes the gap: hold
@@ -223,8 +379,20 @@ KeepClearOutput KeepClear::step_filter(double now_s, const Pose2D& robot,
   if (backing) {
     const double dw = o_.decel_mps2 * dt_s;
     out.cmd.angular_radps = std::clamp(0.0, cur.angular_radps - dw, cur.angular_radps + dw);
+  } else {
+    apply_path_cap(out, cur, dt_s);
   }
   return out;
+}
+
+void KeepClear::apply_path_cap(KeepClearOutput& out, const VelocityCommand& cur,
+                               double dt_s) const noexcept {
+  if (!(out.cmd.linear_mps > out.path_speed_cap_mps)) return;
+  // Slow to the cap at the braking limit; a forward command only (the cap is for the path).
+  const double dv = o_.decel_mps2 * dt_s;
+  out.cmd.linear_mps =
+      std::min(out.cmd.linear_mps, std::max(out.path_speed_cap_mps, cur.linear_mps - dv));
+  if (out.state == KeepClearState::kClear) out.state = KeepClearState::kYielding;
 }
 
 const char* to_string(KeepClearState s) noexcept {
@@ -237,6 +405,8 @@ const char* to_string(KeepClearState s) noexcept {
       return "backing_off";
     case KeepClearState::kEscaping:
       return "escaping";
+    case KeepClearState::kCrossing:
+      return "crossing";
   }
   return "unknown";
 }

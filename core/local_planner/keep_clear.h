@@ -17,11 +17,23 @@
 //     a stop from it straight on stays in free space — if the heading points away
 //     from the obstacle well enough (min_alignment) and there is room to do so;
 //   - held (zero command) with the footprint on an obstacle of the costmap, it creeps out the
-//     same way (escape_gap_m): the band cannot start from inside an obstacle.
-// Memory is a fixed array; step() is real-time safe.
+//     same way (escape_gap_m): the band cannot start from inside an obstacle;
+//   - the path ahead (the band, or the heading when there is none) is watched too, because
+//     the nearest obstacle hides a person walking towards the path behind a nearer table: the
+//     clearance of world-fixed points along the path is sampled every cycle, so its fall
+//     over the window is the obstacles' own motion towards that point (a static obstacle
+//     leaves it unchanged whatever the robot does). Where an obstacle closes on a point
+//     faster than approach_speed_mps and, extrapolated to the time the robot gets there, would
+//     leave a robot standing there less than conflict_gap_m, the robot's forward speed is
+//     capped so that it can stop standoff_m short of the point: v·reaction_s + v²/(2·
+//     stop_decel_mps2) ≤ distance − standoff_m (the stopping distance at the braking limit
+//     against the gap and the closing speed). A conflict first seen too late for that (the
+//     cap already commit_margin_mps below the speed) is crossed instead of stopped in.
+// Memory is fixed arrays; step() is real-time safe.
 
 #include <array>
 #include <cstdint>
+#include <span>
 
 #include "core/common/expected.h"
 #include "core/common/pose2d.h"
@@ -59,12 +71,29 @@ struct KeepClearOptions {
   double accel_mps2 = 0.5;
   double decel_mps2 = 2.0;
   double gradient_step_m = 0.05;  ///< finite differences of the clearance
+  // The path ahead (see the file comment).
+  bool watch_path = true;
+  double path_watch_m = 2.5;            ///< points up to this far along the path ahead ...
+  double path_step_m = 0.1;             ///< ... this far apart (at most kMaxProbes)
+  double conflict_gap_m = 0.15;         ///< predicted gap below this at arrival: a conflict
+  double standoff_m = 0.5;              ///< the robot stops this far short of a conflict
+  double prediction_horizon_s = 2.0;    ///< the closing is extrapolated at most this long
+  double stop_decel_mps2 = 0.7;         ///< braking assumed for the stop (the band's profile)
+  double reaction_s = 0.15;             ///< latency: half the window plus a cycle or so
+  double min_arrival_speed_mps = 0.35;  ///< passing times assume this speed (the band's slowest)
+  double max_obstacle_speed_mps = 2.0;  ///< faster falls (new marks) count as this
+  /// A conflict first seen with the cap this far below the speed: too late to stop short of
+  /// it (the robot would stop inside the obstacle's way), so it drives on through it, until
+  /// no conflict has been seen for hold_s.
+  double commit_margin_mps = 0.1;
+  /// ... unless the obstacle comes towards the robot along its heading with more than this
+  /// fraction of its speed (head-on: driving on closes in).
+  double max_oncoming_fraction = 0.5;
   /// Emergency braking: when the command brakes and the gap is inside the distance a brake
   /// at brake_decel_mps2 (the base's normal braking limit) needs — v·reaction_s + v²/(2·
   /// brake_decel_mps2) — plus emergency_margin_m, the output asks the safety supervisor not
   /// to ramp the braking (a person appearing close: every centimetre of stopping counts).
   double brake_decel_mps2 = 1.0;
-  double reaction_s = 0.15;  ///< latency: half the rate window plus a cycle or so
   double emergency_margin_m = 0.1;
 };
 
@@ -73,6 +102,7 @@ enum class KeepClearState : std::uint8_t {
   kYielding,    ///< an obstacle approaches: no motion towards it
   kBackingOff,  ///< an obstacle approaches and is close: moving away from it
   kEscaping,    ///< held on an obstacle: creeping out of it
+  kCrossing,    ///< a conflict ahead seen too late to stop short of it: driving on through
 };
 
 struct KeepClearOutput {
@@ -81,6 +111,12 @@ struct KeepClearOutput {
   double gap_m = 0.0;              ///< footprint to the nearest obstacle
   double closing_speed_mps = 0.0;  ///< the obstacle's own closing speed (window estimate)
   double time_to_contact_s = 0.0;  ///< gap / total closing speed (inf when not closing)
+  /// The path watch's forward speed cap (inf without a conflict ahead).
+  double path_speed_cap_mps = 0.0;
+  /// Distance to the nearest conflict on the path ahead (inf without one).
+  double conflict_distance_m = 0.0;
+  /// The approaching obstacles' velocity (m/s, map frame) estimated on the path ahead.
+  Point2D obstacle_velocity;
   /// The command brakes with an obstacle inside the normal stopping distance (see
   /// KeepClearOptions::brake_decel_mps2): brake at the base's limit, unramped.
   bool emergency_brake = false;
@@ -94,19 +130,26 @@ class KeepClear {
   void reset() noexcept;
 
   /// One cycle: `requested` is what the band (or the navigator) wants, `current` the velocity
-  /// now, `now_s` a monotonic time, `dt_s` the cycle period. Real-time safe.
+  /// now, `now_s` a monotonic time, `dt_s` the cycle period, `path_ahead` the band from the
+  /// robot onwards (empty: the heading is the path). Real-time safe.
   KeepClearOutput step(double now_s, const Pose2D& robot, const VelocityCommand& requested,
-                       const VelocityCommand& current, const ClearanceMap& clearance,
-                       double dt_s) noexcept;
+                       const VelocityCommand& current, const ClearanceMap& clearance, double dt_s,
+                       std::span<const Bubble> path_ahead = {}) noexcept;
 
   /// Whether braking from `current` to `command` with `gap_m` of free space left is an
   /// emergency (see KeepClearOptions::brake_decel_mps2). Real-time safe.
   [[nodiscard]] bool emergency_brake(double gap_m, const VelocityCommand& current,
                                      const VelocityCommand& command) const noexcept;
 
+  /// The forward speed from which the robot stops `distance_m` ahead (reaction_s, then
+  /// stop_decel_mps2). Real-time safe.
+  [[nodiscard]] double stopping_speed(double distance_m) const noexcept;
+
   [[nodiscard]] const KeepClearOptions& options() const noexcept { return o_; }
 
-  static constexpr std::size_t kHistory = 128;  ///< samples kept (window / period must fit)
+  static constexpr std::size_t kHistory = 128;      ///< samples kept (window / period must fit)
+  static constexpr std::size_t kMaxProbes = 32;     ///< points watched on the path ahead
+  static constexpr std::size_t kProbeHistory = 48;  ///< probe sets kept (window / period)
 
  private:
   struct Sample {
@@ -117,6 +160,18 @@ class KeepClear {
 
   /// The distance a stop from `v_mps` needs: reaction_s, then brake_decel_mps2.
   double normal_stop_m(double v_mps) const noexcept;
+
+  struct ProbeSet {
+    double t_s = 0.0;
+    int count = 0;
+    std::array<Point2D, kMaxProbes> point{};
+    std::array<double, kMaxProbes> clearance_m{};
+  };
+  /// The path watch: records this cycle's probes, returns the speed cap (inf: none).
+  double watch_path(double now_s, const Pose2D& robot, const VelocityCommand& requested,
+                    const ClearanceMap& c, std::span<const Bubble> path_ahead, double& conflict_m,
+                    Point2D& obstacle_v) noexcept;
+
   /// Whether a stop from `v_mps` straight along `dir` (±1: forwards or in reverse) — the
   /// reaction and a brake at brake_decel_mps2 — keeps the footprint stop_path_gap_m clear.
   bool stop_path_free(const ClearanceMap& c, const Pose2D& robot, double dir,
@@ -125,9 +180,18 @@ class KeepClear {
   /// speed or the other way (what step() may drop at once in an emergency).
   KeepClearOutput step_filter(double now_s, const Pose2D& robot, const VelocityCommand& requested,
                               const VelocityCommand& current, const ClearanceMap& clearance,
-                              double dt_s, bool& want_stop) noexcept;
+                              double dt_s, std::span<const Bubble> path_ahead,
+                              bool& want_stop) noexcept;
+  void apply_path_cap(KeepClearOutput& out, const VelocityCommand& current,
+                      double dt_s) const noexcept;
 
   KeepClearOptions o_;
+  std::array<ProbeSet, kProbeHistory> probes_{};
+  enum class PathMode : std::uint8_t { kNone, kStopping, kCrossing };
+  PathMode path_mode_ = PathMode::kNone;
+  double last_conflict_s_ = 0.0;
+  std::size_t probe_head_ = 0;
+  std::size_t probe_count_ = 0;
   std::array<Sample, kHistory> hist_{};
   std::size_t head_ = 0;  // next slot
   std::size_t count_ = 0;

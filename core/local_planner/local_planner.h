@@ -69,11 +69,13 @@ class LocalPlanner {
                           const ClearanceMap& clearance, double pitch_rad, double dt_s) noexcept;
 
   /// The moving-obstacle filter (keep_clear.h) on whatever command the robot is about to
-  /// send (the band's, or a stop while the navigator replans). Real-time safe.
+  /// send (the band's, or a stop while the navigator replans); it watches the band ahead
+  /// while there is a plan. Real-time safe.
   KeepClearOutput keep_clear(double now_s, const Pose2D& robot, const VelocityCommand& requested,
                              const VelocityCommand& current, const ClearanceMap& clearance,
                              double dt_s) noexcept {
-    return keep_clear_.step(now_s, robot, requested, current, clearance, dt_s);
+    return keep_clear_.step(now_s, robot, requested, current, clearance, dt_s,
+                            has_plan_ ? band_.bubbles() : std::span<const Bubble>{});
   }
   /// Forgets the filter's history (after a relocalization the gap jumps). Real-time safe.
   void reset_keep_clear() noexcept { keep_clear_.reset(); }

@@ -1018,5 +1018,141 @@ TEST(KeepClear, LocalPlannerTakesTheFootprintAndLimitsFromItsOwnOptions) {
   EXPECT_GE(lp.options().keep_clear.escape_gap_m, o.band.min_bubble_radius_m);
 }
 
+// ---- KeepClear: the path ahead ------------------------------------------------------------
+
+// The robot drives along +x from the origin; a person (disc of 0.25 m) walks along −y across
+// x = cross_x from y = start_y at `speed`. The robot follows the filtered command exactly.
+struct CrossingRun {
+  KeepClear kc;
+  DiscClearance map;
+  Pose2D robot{0.0, 0.0, 0.0};
+  VelocityCommand cur;
+  double t_s = 0.0;
+  double min_gap = 1e9;
+  KeepClearOutput last;
+  CrossingRun(const KeepClearOptions& o, double cross_x, double start_y) {
+    EXPECT_TRUE(kc.init(o).ok());
+    map.centre = {cross_x, start_y};
+  }
+  void step(double want_v, double person_vx, double person_vy) {
+    constexpr double kDt = 0.01;
+    t_s += kDt;
+    map.centre.x_m += person_vx * kDt;
+    map.centre.y_m += person_vy * kDt;
+    last = kc.step(t_s, robot, {want_v, 0.0}, cur, map, kDt);
+    // The base brakes at 1 m/s² at most (the safety supervisor's limit).
+    cur.linear_mps = std::max(last.cmd.linear_mps, cur.linear_mps - 1.0 * kDt);
+    robot.x_m += cur.linear_mps * kDt;
+    min_gap = std::min(min_gap, map.clearance_m(robot.x_m, robot.y_m) - 0.32);
+  }
+};
+
+TEST(KeepClearPath, StopsShortOfAPersonWalkingIntoThePathAhead) {
+  // Without the path watch the robot at 0.6 m/s reaches the person's line at x = 2 as the
+  // person does, and the nearest-gap rule stops it within centimetres of the person; with it,
+  // it stops well short, the person passes in front, and it drives on.
+  for (bool watch : {false, true}) {
+    KeepClearOptions o;
+    o.watch_path = watch;
+    CrossingRun r(o, 2.0, 3.0);
+    r.cur = {0.6, 0.0};
+    bool capped = false;
+    double x_at_crossing = 0.0;  // where the robot is when the person crosses its line
+    for (int i = 0; i < 800; ++i) {
+      r.step(0.6, 0.0, -0.8);
+      if (r.map.centre.y_m > 0.0) x_at_crossing = r.robot.x_m;
+      capped |= r.last.path_speed_cap_mps < 0.6;
+    }
+    EXPECT_EQ(capped, watch);
+    if (watch) {
+      EXPECT_GT(r.min_gap, 0.4);
+      EXPECT_LT(x_at_crossing, 2.0 - 0.57 - 0.4);  // stopped short of the person's line ...
+      EXPECT_GT(x_at_crossing, 0.5);               // ... not at once
+      EXPECT_GT(r.robot.x_m, 3.0);                 // and drove on once it had passed
+    } else {
+      EXPECT_LT(r.min_gap, 0.05);
+    }
+  }
+}
+
+TEST(KeepClearPath, ApproachSpeedThresholdOnBothSides) {
+  // The same walk at 0.25 m/s (below approach_speed_mps = 0.3) is not watched; at 0.35 it is.
+  for (double v : {0.25, 0.35}) {
+    KeepClearOptions o;
+    o.approach_speed_mps = 0.3;
+    CrossingRun r(o, 2.0, 1.4);
+    r.cur = {0.3, 0.0};
+    bool capped = false;
+    for (int i = 0; i < 150; ++i) {
+      r.step(0.3, 0.0, -v);
+      capped |= r.last.path_speed_cap_mps < 1e9;
+    }
+    EXPECT_EQ(capped, v > o.approach_speed_mps) << v;
+  }
+}
+
+TEST(KeepClearPath, ConflictGapThresholdOnBothSides) {
+  // The robot requested forward but not yet moving (its spot fixed); the person walks at
+  // 0.8 m/s towards the point 1 m ahead. There the predicted gap after the horizon (2 s: the
+  // passing time at 0.35 m/s is longer) is (y − 0.25) − 0.32 − 1.6: below conflict_gap_m
+  // = 0.15 for y < 2.32.
+  for (double y_end : {2.27, 2.37}) {
+    KeepClearOptions o;
+    CrossingRun r(o, 1.0, y_end + 0.8 * 0.4);
+    for (int i = 0; i < 40; ++i) r.step(0.0, 0.0, -0.8);  // history, nothing requested
+    r.kc.step(r.t_s + 0.01, r.robot, {0.5, 0.0}, r.cur, r.map, 0.01);
+    r.t_s += 0.01;
+    r.map.centre.y_m -= 0.008;
+    const auto out = r.kc.step(r.t_s + 0.01, r.robot, {0.5, 0.0}, r.cur, r.map, 0.01);
+    const bool conflict = out.conflict_distance_m < 1e9;
+    EXPECT_EQ(conflict, y_end < 2.32) << y_end;
+    if (conflict) {
+      EXPECT_NEAR(out.conflict_distance_m, 1.0, 0.25) << y_end;
+    }
+  }
+}
+
+TEST(KeepClearPath, StoppingSpeedStopsWithinTheDistanceAndNoFaster) {
+  KeepClearOptions o;
+  o.stop_decel_mps2 = 0.7;
+  o.reaction_s = 0.15;
+  KeepClear kc;
+  ASSERT_TRUE(kc.init(o).ok());
+  auto stop_distance = [&](double v) { return v * o.reaction_s + v * v / (2.0 * 0.7); };
+  for (double d : {0.1, 0.5, 1.0, 2.0}) {
+    const double v = kc.stopping_speed(d);
+    EXPECT_NEAR(stop_distance(v), d, 1e-9) << d;
+    EXPECT_GT(stop_distance(1.05 * v), d) << d;  // a little faster overshoots
+  }
+  EXPECT_EQ(kc.stopping_speed(-0.2), 0.0);
+}
+
+TEST(KeepClearPath, AConflictSeenTooLateIsCrossedUnlessHeadOn) {
+  // The person appears (as at the local costmap's edge) 0.9 m to the side of the point 0.5 m
+  // ahead, walking at 0.8 m/s towards the path: at 0.8 m/s the robot cannot stop 0.5 m short
+  // of it any more, so it drives on (no motion slowed by the filter). The same appearance
+  // coming head-on along the path is not crossed: the robot brakes.
+  for (bool head_on : {false, true}) {
+    KeepClearOptions o;
+    CrossingRun r(o, head_on ? 2.3 : 0.9, head_on ? 0.0 : 1.15);
+    r.cur = {0.8, 0.0};
+    DiscClearance far;  // before it appears: nothing near
+    far.centre = {50.0, 50.0};
+    for (int i = 0; i < 40; ++i) {
+      r.t_s += 0.01;
+      (void)r.kc.step(r.t_s, r.robot, {0.8, 0.0}, r.cur, far, 0.01);
+    }
+    bool crossing = false;
+    bool slowed = false;
+    for (int i = 0; i < 40; ++i) {
+      r.step(0.8, head_on ? -0.8 : 0.0, head_on ? 0.0 : -0.8);
+      crossing |= r.last.state == KeepClearState::kCrossing;
+      slowed |= r.last.cmd.linear_mps < 0.8 - 1e-9;
+    }
+    EXPECT_EQ(crossing, !head_on) << head_on;
+    EXPECT_EQ(slowed, head_on) << head_on;
+  }
+}
+
 }  // namespace
 }  // namespace incline::core
