@@ -304,6 +304,8 @@ void ControlLoop::stage_costmap(const rt::CycleInfo&) noexcept {
   if (have_scan_) {
     att.pose = amcl_->pose_at(odom_at(scan_->stamp_ns + o_.scan_time_offset_ns).odom);
     (void)costmap_->update(att, *scan_, t_s);
+    // People moving on the scan, for the keep-clear path watch.
+    if (local_) local_->observe_scan(*scan_, compose(att.pose, laser_in_base(o_.mounts)), t_s);
   } else {
     att.pose = pose_;
     (void)costmap_->update_without_scan(att, t_s);

@@ -66,6 +66,22 @@ Expected<void> KeepClear::init(const KeepClearOptions& o) {
       return Error{"keep_clear: path_watch_m / path_step_m must be at most 32 points"};
     }
   }
+  if (o.watch_movers) {
+    if (!pos(o.mover_watch_m) || !pos(o.path_step_m) || !pos(o.mover_horizon_s) ||
+        !pos(o.min_arrival_speed_mps) || !pos(o.stop_decel_mps2)) {
+      return Error{
+          "keep_clear: mover_watch_m, path_step_m, mover_horizon_s, min_arrival_speed_mps and "
+          "stop_decel_mps2 must be > 0"};
+    }
+    if (o.mover_watch_m / o.path_step_m > static_cast<double>(kMaxMoverProbes) + 1e-9) {
+      return Error{"keep_clear: mover_watch_m / path_step_m must be at most 64 points"};
+    }
+    if (!(std::isfinite(o.mover_margin_m) && o.mover_margin_m >= 0.0) ||
+        !(std::isfinite(o.mover_time_margin_s) && o.mover_time_margin_s >= 0.0) ||
+        !(std::isfinite(o.standoff_m) && o.standoff_m >= 0.0)) {
+      return Error{"keep_clear: mover_margin_m, mover_time_margin_s and standoff_m must be >= 0"};
+    }
+  }
   o_ = o;
   reset();
   return {};
@@ -168,6 +184,87 @@ double KeepClear::watch_path(double now_s, const Pose2D& robot, const VelocityCo
   return stopping_speed(conflict_m - o_.standoff_m);
 }
 
+bool KeepClear::mover_conflict(double now_s, const Pose2D& robot, const VelocityCommand& req,
+                               const VelocityCommand& cur, std::span<const Bubble> band,
+                               std::span<const TrackedObstacle> movers, double& conflict_m,
+                               bool& clears, std::uint32_t& id) const noexcept {
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  conflict_m = kInf;
+  clears = false;
+  id = 0;
+  const double hx = std::cos(robot.yaw_rad);
+  const double hy = std::sin(robot.yaw_rad);
+  const double step = o_.path_step_m;
+  const int n = std::min(kMaxMoverProbes, static_cast<int>(o_.mover_watch_m / step + 1e-9));
+  const double v_slow = o_.min_arrival_speed_mps;
+  const double v_now = std::max(0.0, cur.linear_mps);
+  const double v_fast = std::max({v_now, req.linear_mps, v_slow});
+  const double H = o_.mover_horizon_s;
+  for (const TrackedObstacle& m : movers) {
+    if (!m.moving) continue;
+    // Where the mover is now (the track is as of its last scan).
+    const double lag = std::clamp(now_s - m.last_seen_s, 0.0, 0.5);
+    const double mx = m.position.x_m + m.velocity.x_m * lag;
+    const double my = m.position.y_m + m.velocity.y_m * lag;
+    const double vx = m.velocity.x_m;
+    const double vy = m.velocity.y_m;
+    const double R = o_.robot_radius_m + m.radius_m + o_.mover_margin_m;
+    const double a = vx * vx + vy * vy;
+    // The first stretch of the path the mover's disc sweeps within the horizon.
+    double s_in = kInf;
+    double s_out = kInf;
+    double m_in = kInf;
+    double m_out = -kInf;
+    for (int k = 0; k <= n; ++k) {
+      const double along = static_cast<double>(k) * step;
+      Point2D p{robot.x_m + along * hx, robot.y_m + along * hy};
+      if (band.size() >= 2) p = BandController::point_along(band, along);
+      const double dx = mx - p.x_m;
+      const double dy = my - p.y_m;
+      const double c = dx * dx + dy * dy - R * R;
+      double t1 = 0.0;
+      double t2 = 0.0;
+      bool hit = false;
+      if (a < 1e-12) {
+        hit = c < 0.0;
+        t2 = H;
+      } else {
+        const double b = 2.0 * (dx * vx + dy * vy);
+        const double disc = b * b - 4.0 * a * c;
+        if (disc >= 0.0) {
+          const double sq = std::sqrt(disc);
+          t1 = std::max(0.0, (-b - sq) / (2.0 * a));
+          t2 = std::min(H, (-b + sq) / (2.0 * a));
+          hit = t1 <= t2;
+        }
+      }
+      if (hit) {
+        if (!(s_in < kInf)) s_in = along;
+        s_out = along;
+        m_in = std::min(m_in, t1);
+        m_out = std::max(m_out, t2);
+      } else if (s_in < kInf) {
+        break;  // the first stretch ends
+      }
+    }
+    if (!(s_in < kInf)) continue;
+    // The stretch starts somewhere after the last point outside it.
+    s_in = std::max(0.0, s_in - step);
+    // The robot's passage through the stretch: entering at its fastest, leaving at its
+    // slowest; a conflict when that overlaps the mover's passage (with the time margin).
+    const double r_in = s_in / v_fast;
+    const double r_out = s_out / v_slow;
+    const double tm = o_.mover_time_margin_s;
+    if (r_in > m_out + tm || r_out < m_in - tm) continue;
+    if (s_in < conflict_m) {
+      conflict_m = s_in;
+      id = m.id;
+      clears = v_now > 1e-3 && s_out / v_now + tm < m_in;
+    }
+  }
+  return conflict_m < kInf;
+}
+
 void KeepClear::reset() noexcept {
   head_ = 0;
   count_ = 0;
@@ -178,6 +275,10 @@ void KeepClear::reset() noexcept {
   probe_count_ = 0;
   path_mode_ = PathMode::kNone;
   last_conflict_s_ = 0.0;
+  mover_mode_ = PathMode::kNone;
+  last_mover_conflict_s_ = 0.0;
+  mover_conflict_m_ = 0.0;
+  mover_travel_m_ = 0.0;
 }
 
 namespace {
@@ -219,9 +320,10 @@ bool KeepClear::stop_path_free(const ClearanceMap& c, const Pose2D& robot, doubl
 
 KeepClearOutput KeepClear::step(double now_s, const Pose2D& robot, const VelocityCommand& req,
                                 const VelocityCommand& cur, const ClearanceMap& c, double dt_s,
-                                std::span<const Bubble> path_ahead) noexcept {
+                                std::span<const Bubble> path_ahead,
+                                std::span<const TrackedObstacle> movers) noexcept {
   bool want_stop = false;
-  KeepClearOutput out = step_filter(now_s, robot, req, cur, c, dt_s, path_ahead, want_stop);
+  KeepClearOutput out = step_filter(now_s, robot, req, cur, c, dt_s, path_ahead, movers, want_stop);
   out.emergency_brake = o_.enabled && emergency_brake(out.gap_m, cur, out.cmd);
   // A stop (asked for, the yield's hold, or a back-off the other way) inside the stopping
   // distance: zero at once, so the base brakes at its own limit from this cycle on instead
@@ -234,6 +336,7 @@ KeepClearOutput KeepClear::step_filter(double now_s, const Pose2D& robot,
                                        const VelocityCommand& req, const VelocityCommand& cur,
                                        const ClearanceMap& c, double dt_s,
                                        std::span<const Bubble> path_ahead,
+                                       std::span<const TrackedObstacle> movers,
                                        bool& want_stop) noexcept {
   want_stop = stops_or_reverses(req.linear_mps, cur.linear_mps);
   KeepClearOutput out;
@@ -241,6 +344,7 @@ KeepClearOutput KeepClear::step_filter(double now_s, const Pose2D& robot,
   out.time_to_contact_s = std::numeric_limits<double>::infinity();
   out.path_speed_cap_mps = std::numeric_limits<double>::infinity();
   out.conflict_distance_m = std::numeric_limits<double>::infinity();
+  out.mover_conflict_m = std::numeric_limits<double>::infinity();
   if (!o_.enabled || !std::isfinite(now_s) || !std::isfinite(robot.x_m) ||
       !std::isfinite(robot.y_m) || !std::isfinite(robot.yaw_rad)) {
     return out;
@@ -272,6 +376,35 @@ KeepClearOutput KeepClear::step_filter(double now_s, const Pose2D& robot,
     }
     crossing = path_mode_ == PathMode::kCrossing;
     if (path_mode_ == PathMode::kStopping) out.path_speed_cap_mps = cap;
+  }
+  if (o_.watch_movers) {
+    double d = 0.0;
+    bool clears = false;
+    std::uint32_t id = 0;
+    mover_travel_m_ += std::max(0.0, cur.linear_mps) * dt_s;
+    if (mover_conflict(now_s, robot, req, cur, path_ahead, movers, d, clears, id)) {
+      if (mover_mode_ == PathMode::kNone) {
+        mover_mode_ = clears ? PathMode::kCrossing : PathMode::kStopping;
+      }
+      last_mover_conflict_s_ = now_s;
+      mover_conflict_m_ = d;
+      mover_travel_m_ = 0.0;
+      out.mover_conflict_m = d;
+      out.mover_id = id;
+    } else if (mover_mode_ != PathMode::kNone && now_s - last_mover_conflict_s_ > o_.hold_s) {
+      mover_mode_ = PathMode::kNone;
+    }
+    if (mover_mode_ == PathMode::kStopping) {
+      // Held for hold_s after the last sight: the conflict stays where it was.
+      const double cap = stopping_speed(mover_conflict_m_ - mover_travel_m_ - o_.standoff_m);
+      out.path_speed_cap_mps = std::min(out.path_speed_cap_mps, cap);
+      out.conflict_distance_m =
+          std::min(out.conflict_distance_m, mover_conflict_m_ - mover_travel_m_);
+      crossing = false;  // the mover's arrival is known: stop short, not through
+    } else if (mover_mode_ == PathMode::kCrossing) {
+      out.path_speed_cap_mps = std::numeric_limits<double>::infinity();
+      crossing = true;
+    }
   }
 
   // Escape direction: the clearance gradient (towards more free space).

@@ -29,6 +29,18 @@
 //     stop_decel_mps2) ≤ distance − standoff_m (the stopping distance at the braking limit
 //     against the gap and the closing speed). A conflict first seen too late for that (the
 //     cap already commit_margin_mps below the speed) is crossed instead of stopped in.
+//   - tracked movers (obstacle_tracker.h: people seen moving on the laser scan, with their
+//     velocity) are watched on the path ahead too, because a clearance only falls once the
+//     person is the nearest obstacle of a point: each mover's disc, moved along its velocity
+//     for mover_horizon_s, against the robot's passage along the band (at its speed, and at
+//     min_arrival_speed_mps, the band's slowest). The first overlap — the stretch of band
+//     where the robot's footprint would touch the mover's line plus mover_margin_m, while the
+//     mover is there within mover_time_margin_s — is a conflict, decided once, when first
+//     seen: the robot crosses if, at its present speed, it leaves the stretch
+//     mover_time_margin_s before the mover enters it; otherwise it is capped to stop
+//     standoff_m short of the stretch (at the braking limit: never the late-crossing rule,
+//     the mover's arrival time is known). The decision holds until no conflict has been
+//     seen for hold_s. A mover's decision overrides the clearance watch's.
 // Memory is fixed arrays; step() is real-time safe.
 
 #include <array>
@@ -39,6 +51,7 @@
 #include "core/common/pose2d.h"
 #include "core/local_planner/band_controller.h"
 #include "core/local_planner/clearance.h"
+#include "core/local_planner/obstacle_tracker.h"
 
 namespace incline::core {
 
@@ -95,6 +108,12 @@ struct KeepClearOptions {
   /// to ramp the braking (a person appearing close: every centimetre of stopping counts).
   double brake_decel_mps2 = 1.0;
   double emergency_margin_m = 0.1;
+  // Tracked movers on the path ahead (see the file comment).
+  bool watch_movers = true;
+  double mover_watch_m = 4.0;        ///< the band is checked this far ahead, path_step_m apart
+  double mover_margin_m = 0.1;       ///< clearance kept between the footprint and the mover
+  double mover_horizon_s = 3.0;      ///< movers are predicted this far ahead
+  double mover_time_margin_s = 0.8;  ///< time kept between the robot's and the mover's passage
 };
 
 enum class KeepClearState : std::uint8_t {
@@ -117,6 +136,10 @@ struct KeepClearOutput {
   double conflict_distance_m = 0.0;
   /// The approaching obstacles' velocity (m/s, map frame) estimated on the path ahead.
   Point2D obstacle_velocity;
+  /// Distance to the nearest mover conflict on the path ahead (inf without one).
+  double mover_conflict_m = 0.0;
+  /// The id of the mover in conflict (0: none).
+  std::uint32_t mover_id = 0;
   /// The command brakes with an obstacle inside the normal stopping distance (see
   /// KeepClearOptions::brake_decel_mps2): brake at the base's limit, unramped.
   bool emergency_brake = false;
@@ -131,10 +154,12 @@ class KeepClear {
 
   /// One cycle: `requested` is what the band (or the navigator) wants, `current` the velocity
   /// now, `now_s` a monotonic time, `dt_s` the cycle period, `path_ahead` the band from the
-  /// robot onwards (empty: the heading is the path). Real-time safe.
+  /// robot onwards (empty: the heading is the path), `movers` the tracked moving obstacles
+  /// (ObstacleTracker::movers(), map frame). Real-time safe.
   KeepClearOutput step(double now_s, const Pose2D& robot, const VelocityCommand& requested,
                        const VelocityCommand& current, const ClearanceMap& clearance, double dt_s,
-                       std::span<const Bubble> path_ahead = {}) noexcept;
+                       std::span<const Bubble> path_ahead = {},
+                       std::span<const TrackedObstacle> movers = {}) noexcept;
 
   /// Whether braking from `current` to `command` with `gap_m` of free space left is an
   /// emergency (see KeepClearOptions::brake_decel_mps2). Real-time safe.
@@ -150,6 +175,7 @@ class KeepClear {
   static constexpr std::size_t kHistory = 128;      ///< samples kept (window / period must fit)
   static constexpr std::size_t kMaxProbes = 32;     ///< points watched on the path ahead
   static constexpr std::size_t kProbeHistory = 48;  ///< probe sets kept (window / period)
+  static constexpr int kMaxMoverProbes = 64;        ///< mover_watch_m / path_step_m at most
 
  private:
   struct Sample {
@@ -181,15 +207,25 @@ class KeepClear {
   KeepClearOutput step_filter(double now_s, const Pose2D& robot, const VelocityCommand& requested,
                               const VelocityCommand& current, const ClearanceMap& clearance,
                               double dt_s, std::span<const Bubble> path_ahead,
-                              bool& want_stop) noexcept;
+                              std::span<const TrackedObstacle> movers, bool& want_stop) noexcept;
   void apply_path_cap(KeepClearOutput& out, const VelocityCommand& current,
                       double dt_s) const noexcept;
+  /// The nearest mover conflict on the path ahead: whether there is one, its distance along
+  /// the path, and whether the robot at its present speed clears it in time.
+  bool mover_conflict(double now_s, const Pose2D& robot, const VelocityCommand& requested,
+                      const VelocityCommand& current, std::span<const Bubble> path_ahead,
+                      std::span<const TrackedObstacle> movers, double& conflict_m, bool& clears,
+                      std::uint32_t& id) const noexcept;
 
   KeepClearOptions o_;
   std::array<ProbeSet, kProbeHistory> probes_{};
   enum class PathMode : std::uint8_t { kNone, kStopping, kCrossing };
   PathMode path_mode_ = PathMode::kNone;
   double last_conflict_s_ = 0.0;
+  PathMode mover_mode_ = PathMode::kNone;
+  double last_mover_conflict_s_ = 0.0;
+  double mover_conflict_m_ = 0.0;  // the last conflict's distance (held for hold_s)
+  double mover_travel_m_ = 0.0;    // distance driven since (the held conflict comes nearer)
   std::size_t probe_head_ = 0;
   std::size_t probe_count_ = 0;
   std::array<Sample, kHistory> hist_{};

@@ -30,6 +30,8 @@ Expected<void> LocalPlanner::init(const LocalPlannerOptions& o) {
   // Out of the obstacle far enough for the band's first bubble.
   k.escape_gap_m = std::max(k.escape_gap_m, o.band.min_bubble_radius_m + 0.01);
   if (auto r = keep_clear_.init(k); !r) return r;
+  if (auto r = tracker_.init(o.tracker); !r) return r;
+  mover_count_ = 0;
   o_ = o;
   o_.keep_clear = k;
   control_.set_options(c);

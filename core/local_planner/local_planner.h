@@ -9,6 +9,7 @@
 //   auto out = lp.step(robot, velocity, clearance, pitch, dt); // every cycle
 //   send(out.cmd); if (out.replan_requested) ask_for_a_path();
 
+#include <array>
 #include <optional>
 #include <span>
 
@@ -18,6 +19,7 @@
 #include "core/local_planner/clearance.h"
 #include "core/local_planner/elastic_band.h"
 #include "core/local_planner/keep_clear.h"
+#include "core/local_planner/obstacle_tracker.h"
 
 namespace incline::core {
 
@@ -27,6 +29,8 @@ struct LocalPlannerOptions {
   /// Its robot_radius_m, accel_mps2 and decel_mps2 are taken from `band` and `control` by
   /// init() (one footprint, one set of limits).
   KeepClearOptions keep_clear;
+  /// The movers the keep-clear filter watches on the path ahead (observe_scan()).
+  ObstacleTrackerOptions tracker;
 };
 
 enum class LocalPlannerStatus {
@@ -70,15 +74,28 @@ class LocalPlanner {
 
   /// The moving-obstacle filter (keep_clear.h) on whatever command the robot is about to
   /// send (the band's, or a stop while the navigator replans); it watches the band ahead
-  /// while there is a plan. Real-time safe.
+  /// while there is a plan, and the tracked `movers` on it. Real-time safe.
   KeepClearOutput keep_clear(double now_s, const Pose2D& robot, const VelocityCommand& requested,
                              const VelocityCommand& current, const ClearanceMap& clearance,
                              double dt_s) noexcept {
     return keep_clear_.step(now_s, robot, requested, current, clearance, dt_s,
-                            has_plan_ ? band_.bubbles() : std::span<const Bubble>{});
+                            has_plan_ ? band_.bubbles() : std::span<const Bubble>{},
+                            std::span<const TrackedObstacle>(movers_.data(), mover_count_));
   }
-  /// Forgets the filter's history (after a relocalization the gap jumps). Real-time safe.
-  void reset_keep_clear() noexcept { keep_clear_.reset(); }
+  /// A new laser scan for the mover tracker, from a laser at `laser_in_map` at `t_s` (the
+  /// clock of keep_clear()'s now_s). Real-time safe.
+  void observe_scan(const LaserScan& scan, const Pose2D& laser_in_map, double t_s) noexcept {
+    (void)tracker_.update(scan, laser_in_map, t_s);
+    mover_count_ = tracker_.movers(movers_);
+  }
+  /// Forgets the filter's history and the tracks (after a relocalization the gap and the
+  /// positions jump). Real-time safe.
+  void reset_keep_clear() noexcept {
+    keep_clear_.reset();
+    tracker_.reset();
+    mover_count_ = 0;
+  }
+  [[nodiscard]] const ObstacleTracker& tracker() const noexcept { return tracker_; }
 
   [[nodiscard]] const ElasticBand& band() const noexcept { return band_; }
   [[nodiscard]] const LocalPlannerOptions& options() const noexcept { return o_; }
@@ -88,6 +105,9 @@ class LocalPlanner {
   ElasticBand band_;
   BandController control_;
   KeepClear keep_clear_;
+  ObstacleTracker tracker_;
+  std::array<TrackedObstacle, ObstacleTracker::kMaxTracks> movers_{};
+  std::size_t mover_count_ = 0;
   std::optional<double> goal_yaw_;
   bool has_plan_ = false;
   bool plan_invalid_ = false;
