@@ -259,7 +259,17 @@ bool KeepClear::mover_conflict(double now_s, const Pose2D& robot, const Velocity
     if (s_in < conflict_m) {
       conflict_m = s_in;
       id = m.id;
-      clears = v_now > 1e-3 && s_out / v_now + tm < m_in;
+      // At the speed the band asks for (reached at accel_mps2), not slower than now.
+      const double v_go = std::max(v_now, req.linear_mps);
+      double t_clear = kInf;
+      if (v_go > 1e-3) {
+        const double s_acc = (v_go * v_go - v_now * v_now) / (2.0 * o_.accel_mps2);
+        t_clear =
+            s_out <= s_acc
+                ? (-v_now + std::sqrt(v_now * v_now + 2.0 * o_.accel_mps2 * s_out)) / o_.accel_mps2
+                : (v_go - v_now) / o_.accel_mps2 + (s_out - s_acc) / v_go;
+      }
+      clears = t_clear + tm < m_in;
     }
   }
   return conflict_m < kInf;

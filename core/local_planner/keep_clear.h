@@ -36,7 +36,8 @@
 //     min_arrival_speed_mps, the band's slowest). The first overlap — the stretch of band
 //     where the robot's footprint would touch the mover's line plus mover_margin_m, while the
 //     mover is there within mover_time_margin_s — is a conflict, decided once, when first
-//     seen: the robot crosses if, at its present speed, it leaves the stretch
+//     seen: the robot crosses if, at the band's speed (from its present one at accel_mps2), it
+//     leaves the stretch
 //     mover_time_margin_s before the mover enters it; otherwise it is capped to stop
 //     standoff_m short of the stretch (at the braking limit: never the late-crossing rule,
 //     the mover's arrival time is known). The decision holds until no conflict has been
@@ -112,8 +113,8 @@ struct KeepClearOptions {
   bool watch_movers = true;
   double mover_watch_m = 4.0;        ///< the band is checked this far ahead, path_step_m apart
   double mover_margin_m = 0.1;       ///< clearance kept between the footprint and the mover
-  double mover_horizon_s = 3.0;      ///< movers are predicted this far ahead
-  double mover_time_margin_s = 0.8;  ///< time kept between the robot's and the mover's passage
+  double mover_horizon_s = 2.0;      ///< movers are predicted this far ahead
+  double mover_time_margin_s = 0.6;  ///< time kept between the robot's and the mover's passage
 };
 
 enum class KeepClearState : std::uint8_t {
