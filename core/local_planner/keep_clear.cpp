@@ -269,7 +269,10 @@ bool KeepClear::mover_conflict(double now_s, const Pose2D& robot, const Velocity
                 ? (-v_now + std::sqrt(v_now * v_now + 2.0 * o_.accel_mps2 * s_out)) / o_.accel_mps2
                 : (v_go - v_now) / o_.accel_mps2 + (s_out - s_acc) / v_go;
       }
-      clears = t_clear + tm < m_in;
+      // Too late to stop standoff_m short (at the base's braking limit): crossing ahead of
+      // the mover without the margin beats standing in its way.
+      const bool late = normal_stop_m(v_now) > s_in - o_.standoff_m;
+      clears = t_clear + (late ? 0.0 : tm) < m_in;
     }
   }
   return conflict_m < kInf;

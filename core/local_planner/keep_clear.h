@@ -36,12 +36,12 @@
 //     min_arrival_speed_mps, the band's slowest). The first overlap — the stretch of band
 //     where the robot's footprint would touch the mover's line plus mover_margin_m, while the
 //     mover is there within mover_time_margin_s — is a conflict, decided once, when first
-//     seen: the robot crosses if, at the band's speed (from its present one at accel_mps2), it
-//     leaves the stretch
-//     mover_time_margin_s before the mover enters it; otherwise it is capped to stop
-//     standoff_m short of the stretch (at the braking limit: never the late-crossing rule,
-//     the mover's arrival time is known). The decision holds until no conflict has been
-//     seen for hold_s. A mover's decision overrides the clearance watch's.
+//     seen: the robot crosses if, at the band's speed (reached from its present one at
+//     accel_mps2), it leaves the stretch mover_time_margin_s before the mover enters it — or
+//     before it at all, when a stop at brake_decel_mps2 can no longer end standoff_m short
+//     (standing in the mover's way is worse); otherwise it is capped to stop standoff_m short
+//     of the stretch (stopping_speed()). The decision holds until no conflict has been seen
+//     for hold_s. A mover's decision overrides the clearance watch's.
 // Memory is fixed arrays; step() is real-time safe.
 
 #include <array>
