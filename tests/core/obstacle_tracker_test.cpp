@@ -289,6 +289,24 @@ TEST(KeepClearMovers, TheTimeMarginDecidesOnBothSides) {
   }
 }
 
+TEST(KeepClearMovers, TooLateToStopShortItCrossesOnlyAheadOfTheWalker) {
+  // The line 1.2 m ahead at 0.8 m/s: when the walker is first tracked, a stop can no longer
+  // end standoff_m short of it. Arriving just after the robot has left the stretch (less than
+  // mover_time_margin_s), it is crossed ahead of; arriving before, it is stopped for.
+  for (const double start_x : {-2.35, -1.6}) {
+    MoverRun r;
+    r.run(0.8, 1.2, start_x, 6.0);
+    if (start_x < -2.0) {
+      EXPECT_TRUE(r.crossed) << start_x;
+      EXPECT_FALSE(r.stopped) << start_x;
+    } else {
+      EXPECT_FALSE(r.crossed) << start_x;
+      EXPECT_TRUE(r.stopped) << start_x;
+    }
+    EXPECT_GT(r.min_person_gap, 0.1) << start_x;
+  }
+}
+
 TEST(KeepClearMovers, AWalkerBehindNearerTableLegsIsSeenEarly) {
   // Seed 96's geometry: the robot drives north at 0.86 m/s towards the walker's line 2.3 m
   // ahead; table legs stand 0.6-0.75 m to the side of the path before the line, so the
