@@ -179,6 +179,17 @@ local_planner:                 # Elastic Band, names as in eband_local_planner
   near_obstacle_distance_m: 0.5
   rotate_in_place_angle_rad: 0.6
 
+keep_clear:                    # people walking into the robot or its way (core/local_planner/keep_clear.h)
+  enabled: true
+  watch_gap_m: 0.8               # obstacles farther than this, edge to edge, are not watched
+  approach_speed_mps: 0.3        # an obstacle's own closing speed above this: approaching
+  yield_time_s: 1.2              # time to contact below which the robot stops closing in
+  back_off_gap_m: 0.2            # gap below which it backs away (>= 0.05, < watch_gap_m) ...
+  back_off_time_s: 0.8           # ... or time to contact below this
+  back_off_speed_mps: 0.25       # backing-off speed (<= limits.max_reverse_speed_mps)
+  hold_s: 0.6                    # the yield lasts this long after the last approach seen
+  emergency_margin_m: 0.1        # braking unramped inside the stopping distance plus this
+
 planner:                       # VSS-RRT (the paper's Algorithm 1)
   algorithm: vss-rrt           # vss-rrt | rrt | rrt-connect
   step_m: 1.0

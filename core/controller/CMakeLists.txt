@@ -39,3 +39,8 @@ incline_bench(NAME controller_nav_seeds_bench
 incline_test(NAME core_controller_plan_worker_test
              SOURCES ${PROJECT_SOURCE_DIR}/tests/core/controller_plan_worker_test.cpp
              LIBS incline_core_controller)
+
+# The configuration's mapping onto the modules' options.
+incline_test(NAME core_controller_options_test
+             SOURCES ${PROJECT_SOURCE_DIR}/tests/core/controller_options_test.cpp
+             LIBS incline_core_controller)

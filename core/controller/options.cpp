@@ -144,6 +144,20 @@ ControllerOptions controller_options(const service::Config& c, Mode mode) {
   ctl.yaw_goal_tolerance_rad =
       std::min(ctl.yaw_goal_tolerance_rad, 0.6 * c.navigator.default_tolerance_yaw_rad);
 
+  // Keeping clear of people; its footprint and limits come from the band and the controller
+  // (LocalPlanner::init).
+  const auto& kc = c.keep_clear;
+  auto& k = o.local_planner.keep_clear;
+  k.enabled = kc.enabled;
+  k.watch_gap_m = kc.watch_gap_m;
+  k.approach_speed_mps = kc.approach_speed_mps;
+  k.yield_time_s = kc.yield_time_s;
+  k.back_off_gap_m = kc.back_off_gap_m;
+  k.back_off_time_s = kc.back_off_time_s;
+  k.back_off_speed_mps = kc.back_off_speed_mps;
+  k.hold_s = kc.hold_s;
+  k.emergency_margin_m = kc.emergency_margin_m;
+
   o.navigator = service::navigator_options(c);
   o.default_goal = service::default_goal(c);
   o.safety = service::safety_options(c);

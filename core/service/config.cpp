@@ -542,6 +542,21 @@ void read_all(Ctx& ctx, const YAML::Node& root, Config& c) {
     s.finish();
   }
   {
+    Section s = top.sub("keep_clear");
+    auto& k = c.keep_clear;
+    s.flag("enabled", k.enabled);
+    s.number("watch_gap_m", k.watch_gap_m, positive(10.0));
+    s.number("approach_speed_mps", k.approach_speed_mps, positive(10.0));
+    s.number("yield_time_s", k.yield_time_s, positive(60.0));
+    // At least 0.05 m: above the filter's 0.03 m escape gap (creeping out of an obstacle).
+    s.number("back_off_gap_m", k.back_off_gap_m, closed(0.05, 10.0));
+    s.number("back_off_time_s", k.back_off_time_s, positive(60.0));
+    s.number("back_off_speed_mps", k.back_off_speed_mps, positive(2.0));
+    s.number("hold_s", k.hold_s, nonneg(60.0));
+    s.number("emergency_margin_m", k.emergency_margin_m, nonneg(1.0));
+    s.finish();
+  }
+  {
     Section s = top.sub("planner");
     auto& p = c.planner;
     s.choice("algorithm", p.algorithm,
@@ -639,6 +654,13 @@ void cross_checks(Ctx& ctx, const Config& c) {
   }
   if (c.costmap.inflation_radius_m < c.robot.footprint_radius_m) {
     ctx.error_at("costmap.inflation_radius_m", "must be at least robot.footprint_radius_m");
+  }
+  // KeepClear::init's own cross-check, here with the key.
+  if (c.keep_clear.back_off_gap_m >= c.keep_clear.watch_gap_m) {
+    ctx.error_at("keep_clear.back_off_gap_m", "must be below watch_gap_m");
+  }
+  if (c.keep_clear.back_off_speed_mps > c.limits.max_reverse_speed_mps) {
+    ctx.error_at("keep_clear.back_off_speed_mps", "must be within limits.max_reverse_speed_mps");
   }
   // The control thread runs alone on its core, above every other thread.
   const auto& t = c.threads;

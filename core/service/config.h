@@ -258,6 +258,20 @@ struct LocalPlannerConfig {
   friend bool operator==(const LocalPlannerConfig&, const LocalPlannerConfig&) = default;
 };
 
+/// Keeping clear of people (core/local_planner/keep_clear.h: KeepClearOptions, same names).
+struct KeepClearConfig {
+  bool enabled = true;
+  double watch_gap_m = 0.8;
+  double approach_speed_mps = 0.3;
+  double yield_time_s = 1.2;
+  double back_off_gap_m = 0.2;
+  double back_off_time_s = 0.8;
+  double back_off_speed_mps = 0.25;
+  double hold_s = 0.6;
+  double emergency_margin_m = 0.1;
+  friend bool operator==(const KeepClearConfig&, const KeepClearConfig&) = default;
+};
+
 enum class PlannerAlgorithm : std::uint8_t { kVssRrt, kRrt, kRrtConnect };
 
 struct PlannerConfig {
@@ -323,6 +337,7 @@ struct Config {
   LocalizationConfig localization;
   CostmapConfig costmap;
   LocalPlannerConfig local_planner;
+  KeepClearConfig keep_clear;
   PlannerConfig planner;
   MappingConfig mapping;
   LoopbackConfig loopback;

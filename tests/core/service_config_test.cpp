@@ -96,6 +96,11 @@ TEST(Config, RangesOnBothSides) {
   EXPECT_FALSE(parse("navigator:\n  improve_min_gain_m: -0.01\n").ok());
   EXPECT_TRUE(parse("navigator:\n  improve_defer_radius_m: 10\n").ok());
   EXPECT_FALSE(parse("navigator:\n  improve_defer_radius_m: 10.01\n").ok());
+  EXPECT_TRUE(parse("keep_clear:\n  back_off_gap_m: 0.05\n").ok());
+  EXPECT_FALSE(parse("keep_clear:\n  back_off_gap_m: 0.049\n").ok());
+  EXPECT_TRUE(parse("keep_clear:\n  back_off_time_s: 0.01\n").ok());
+  EXPECT_FALSE(parse("keep_clear:\n  back_off_time_s: 0\n").ok());
+  EXPECT_FALSE(parse("keep_clear:\n  enabled: 1.5\n").ok());
 }
 
 TEST(Config, CrossFieldRules) {
@@ -119,6 +124,15 @@ TEST(Config, CrossFieldRules) {
   EXPECT_TRUE(parse("navigator:\n  lost_xy_std_m: 0.1501\n").ok());
   EXPECT_FALSE(parse("mapping:\n  layer_spacing_m: 0.04\n").ok());
   EXPECT_FALSE(parse("costmap:\n  inflation_radius_m: 0.3\n").ok());
+  // The back-off gap below the watched gap; the back-off speed within the reverse limit.
+  EXPECT_TRUE(parse("keep_clear:\n  back_off_gap_m: 0.79\n").ok());
+  EXPECT_EQ(error_of("keep_clear:\n  back_off_gap_m: 0.8\n"),
+            "t.yaml:2: keep_clear.back_off_gap_m: must be below watch_gap_m");
+  EXPECT_TRUE(parse("keep_clear:\n  back_off_speed_mps: 0.3\n").ok());
+  EXPECT_FALSE(parse("keep_clear:\n  back_off_speed_mps: 0.31\n").ok());
+  EXPECT_TRUE(
+      parse("keep_clear:\n  back_off_speed_mps: 0.35\nlimits:\n  max_reverse_speed_mps: 0.35\n")
+          .ok());
 }
 
 TEST(Config, EveryErrorIsReportedAtOnce) {

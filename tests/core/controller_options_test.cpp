@@ -1,0 +1,66 @@
+// controller_options(): the configuration file's keep_clear section reaches the filter, and the
+// filter accepts what the configuration accepts.
+#include <gtest/gtest.h>
+
+#include "core/controller/options.h"
+#include "core/local_planner/local_planner.h"
+#include "core/service/config.h"
+
+namespace incline::core::controller {
+namespace {
+
+service::Config parse_ok(const std::string& yaml) {
+  auto r = service::parse_config(yaml, "t.yaml", std::string(INCLINE_SOURCE_DIR) + "/config");
+  EXPECT_TRUE(r.ok()) << (r.ok() ? "" : r.error());
+  return r.ok() ? r->config : service::Config{};
+}
+
+TEST(ControllerOptions, KeepClearSectionReachesTheFilter) {
+  const auto c = parse_ok(
+      "keep_clear:\n  enabled: false\n  watch_gap_m: 1.1\n  approach_speed_mps: 0.4\n"
+      "  yield_time_s: 1.5\n  back_off_gap_m: 0.25\n  back_off_time_s: 0.9\n"
+      "  back_off_speed_mps: 0.2\n  hold_s: 0.7\n  emergency_margin_m: 0.15\n");
+  const auto k = controller_options(c, Mode::kNavigate).local_planner.keep_clear;
+  EXPECT_FALSE(k.enabled);
+  EXPECT_DOUBLE_EQ(k.watch_gap_m, 1.1);
+  EXPECT_DOUBLE_EQ(k.approach_speed_mps, 0.4);
+  EXPECT_DOUBLE_EQ(k.yield_time_s, 1.5);
+  EXPECT_DOUBLE_EQ(k.back_off_gap_m, 0.25);
+  EXPECT_DOUBLE_EQ(k.back_off_time_s, 0.9);
+  EXPECT_DOUBLE_EQ(k.back_off_speed_mps, 0.2);
+  EXPECT_DOUBLE_EQ(k.hold_s, 0.7);
+  EXPECT_DOUBLE_EQ(k.emergency_margin_m, 0.15);
+}
+
+TEST(ControllerOptions, DefaultsAreTheFiltersOwn) {
+  // The file's defaults are the filter's built-in ones (config/incline.yaml equals Config{},
+  // checked by the config test), so a run without the section behaves as before it existed.
+  const auto k = controller_options(service::Config{}, Mode::kNavigate).local_planner.keep_clear;
+  const KeepClearOptions d;
+  EXPECT_EQ(k.enabled, d.enabled);
+  EXPECT_DOUBLE_EQ(k.watch_gap_m, d.watch_gap_m);
+  EXPECT_DOUBLE_EQ(k.approach_speed_mps, d.approach_speed_mps);
+  EXPECT_DOUBLE_EQ(k.yield_time_s, d.yield_time_s);
+  EXPECT_DOUBLE_EQ(k.back_off_gap_m, d.back_off_gap_m);
+  EXPECT_DOUBLE_EQ(k.back_off_time_s, d.back_off_time_s);
+  EXPECT_DOUBLE_EQ(k.back_off_speed_mps, d.back_off_speed_mps);
+  EXPECT_DOUBLE_EQ(k.hold_s, d.hold_s);
+  EXPECT_DOUBLE_EQ(k.emergency_margin_m, d.emergency_margin_m);
+}
+
+TEST(ControllerOptions, TheFilterAcceptsTheConfigurationsLimits) {
+  // The edges of the accepted ranges initialise the local planner (no error at start-up for a
+  // file the loader accepted).
+  for (const char* yaml :
+       {"keep_clear:\n  back_off_gap_m: 0.05\n", "keep_clear:\n  back_off_gap_m: 0.79\n",
+        "keep_clear:\n  back_off_time_s: 0.01\n  hold_s: 0\n  emergency_margin_m: 0\n",
+        "keep_clear:\n  back_off_speed_mps: 0.3\n"}) {
+    const auto o = controller_options(parse_ok(yaml), Mode::kNavigate);
+    LocalPlanner lp;
+    const auto r = lp.init(o.local_planner);
+    EXPECT_TRUE(r.ok()) << yaml << (r.ok() ? "" : r.error());
+  }
+}
+
+}  // namespace
+}  // namespace incline::core::controller
