@@ -19,7 +19,8 @@
 //   route_bound_rate_only_mps  route_bound_mps with the turns limited by the yaw rate alone
 //                  (turn_rate_fraction 1, no lateral acceleration limit): how much of the
 //                  bound the two comfort limits of the curvature cap decide
-// A table per task is also printed on stderr. INCLINE_NAV_SEEDS=N runs seeds 1..N instead;
+// A table per task is also printed on stderr. INCLINE_NAV_SEEDS=N runs N seeds instead, from
+// INCLINE_NAV_FIRST_SEED (default 1);
 // INCLINE_NAV_MAP=DIR runs on that map directory instead of the true maps (e.g. the map the
 // demo's mapping tour built: out/demo/map).
 
@@ -122,6 +123,8 @@ double median(std::vector<double> v) {
 void BM_TaskSeeds(benchmark::State& state, const std::string& name) {
   int seeds = 20;
   if (const char* s = std::getenv("INCLINE_NAV_SEEDS")) seeds = std::max(1, std::atoi(s));
+  int first_seed = 1;
+  if (const char* s = std::getenv("INCLINE_NAV_FIRST_SEED")) first_seed = std::max(1, std::atoi(s));
   auto task = drivers::sim::load_task(kTasks + name + ".yaml");
   if (!task) {
     state.SkipWithError(task.error().c_str());
@@ -143,7 +146,7 @@ void BM_TaskSeeds(benchmark::State& state, const std::string& name) {
     planning::RouteTimeOptions rate_only = limits;
     rate_only.turn_rate_fraction = 1.0;
     rate_only.max_lateral_accel_mps2 = 1e6;
-    for (int seed = 1; seed <= seeds; ++seed) {
+    for (int seed = first_seed; seed < first_seed + seeds; ++seed) {
       task->seed = static_cast<std::uint64_t>(seed);
       NavRunOptions o;
       auto r = run_navigation(*task, run_maps(), o);
