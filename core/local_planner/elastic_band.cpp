@@ -33,6 +33,10 @@ Expected<void> ElasticBand::init(const ElasticBandOptions& o) {
   if (o.max_path_points < 1) return bad("max_path_points must be at least 1");
   if (!(o.robot_radius_m >= 0.0)) return bad("robot_radius_m must be >= 0");
   if (!(o.min_bubble_radius_m > 0.0)) return bad("min_bubble_radius_m must be > 0");
+  if (!(o.min_turn_in_place_radius_m >= 0.0 &&
+        o.min_turn_in_place_radius_m <= o.min_bubble_radius_m)) {
+    return bad("min_turn_in_place_radius_m must be in [0, min_bubble_radius_m]");
+  }
   if (!(o.max_bubble_radius_m > o.min_bubble_radius_m)) {
     return bad("max_bubble_radius_m must exceed min_bubble_radius_m");
   }
@@ -386,6 +390,25 @@ BandStatus ElasticBand::update(const Pose2D& robot, const ClearanceMap& c) noexc
   // the path from the robot (going around what blocks it) rather than patch a tangle.
   if (trapped) return status_ = rebuild(robot, c, std::min(next_path_, path_count_ - 1));
   return status_ = refine(c);
+}
+
+BandStatus ElasticBand::hold(const Pose2D& robot, const ClearanceMap& c) noexcept {
+  if (path_count_ == 0) return status_ = BandStatus::kNoPath;
+  const Point2D r{robot.x_m, robot.y_m};
+  if (!finite(r) || !std::isfinite(robot.yaw_rad)) return status_ = BandStatus::kInvalidInput;
+  const Point2D end = path_[static_cast<std::size_t>(path_count_ - 1)];
+  // Two bubbles even where they coincide: update() moves the first with the robot, and the
+  // band must still end at the path's end when it takes over.
+  bubbles_[0] = {r, bubble_radius(c, r)};
+  bubbles_[1] = {end, bubble_radius(c, end)};
+  count_ = 2;
+  next_path_ = path_count_;
+  blocked_ = false;
+  // Turning in place needs no room beyond the footprint: only an obstacle inside it counts.
+  if (bubbles_[0].radius_m < o_.min_turn_in_place_radius_m) {
+    return status_ = BandStatus::kStartInCollision;
+  }
+  return status_ = BandStatus::kOk;
 }
 
 }  // namespace incline::core

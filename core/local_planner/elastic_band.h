@@ -15,8 +15,11 @@
 // A path point or a gap's middle in collision is moved sideways (across the band, up to
 // `max_detour_m`) into free space: a coarse global path that grazes a new obstacle bends
 // around it. When no such point exists the band is broken (a gap) or the path is blocked (the
-// band stops before the obstacle and says so). Bubbles live
-// in arrays sized by init(); set_path() and update() are real-time safe.
+// band stops before the obstacle and says so). A robot that only turns where it stands (at the
+// goal) keeps a band of itself and the path's end (hold()): a circular footprint turning in
+// place sweeps nothing but its own disc, so only an obstacle inside that disc matters — not
+// the margin a bubble needs for the robot to move on. Bubbles live in arrays sized by init();
+// set_path(), update() and hold() are real-time safe.
 
 #include <cstdint>
 #include <span>
@@ -50,13 +53,18 @@ struct ElasticBandOptions {
   double gradient_step_m = 0.05;   ///< finite differences of the clearance
   double max_detour_m = 0.6;       ///< sideways search for free space around a blocked point
   double max_skip_m = 2.0;         ///< path length in collision a detour may skip
+  /// The robot's own bubble while it turns in place (hold()): smaller, an obstacle is inside
+  /// the footprint. 0: the footprint's edge may touch an obstacle's, not overlap it. At most
+  /// min_bubble_radius_m.
+  double min_turn_in_place_radius_m = 0.0;
 };
 
 enum class BandStatus {
   kOk,
   kNoPath,            ///< no path set, or it is empty
   kPathTooLong,       ///< more points than max_path_points
-  kStartInCollision,  ///< the robot's own bubble is below min_bubble_radius_m
+  kStartInCollision,  ///< the robot's own bubble is below min_bubble_radius_m (in hold():
+                      ///< below min_turn_in_place_radius_m)
   kBroken,            ///< a gap between two bubbles cannot be bridged (an obstacle on the band)
   kFull,              ///< max_bubbles reached while refining
   kInvalidInput,      ///< a non-finite pose or path point
@@ -73,6 +81,12 @@ class ElasticBand {
                       const ClearanceMap& clearance) noexcept;
   /// One cycle: follow the robot, connect the path, deform and refine. Real-time safe.
   BandStatus update(const Pose2D& robot, const ClearanceMap& clearance) noexcept;
+  /// One cycle of a robot that turns in place (inside the goal region, stopped): the band
+  /// becomes two bubbles, the robot's and the path's last point's, the path counts as connected and
+  /// not blocked, and the status is kOk while the robot's bubble is at least
+  /// min_turn_in_place_radius_m (else kStartInCollision). No deformation: the robot does not
+  /// move along the band. update() takes over again from this band. Real-time safe.
+  BandStatus hold(const Pose2D& robot, const ClearanceMap& clearance) noexcept;
   /// Drops the path and the band. Real-time safe.
   void clear() noexcept;
 

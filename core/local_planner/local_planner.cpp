@@ -1,6 +1,7 @@
 #include "core/local_planner/local_planner.h"
 
 #include <algorithm>
+#include <cmath>
 
 namespace incline::core {
 
@@ -21,6 +22,9 @@ Expected<void> LocalPlanner::init(const LocalPlannerOptions& o) {
   if (!(c.lookahead_m > 0.0) || !(c.slow_clearance_m > c.stop_clearance_m) ||
       !(c.max_slope_rad > 0.0) || !(c.slope_speed_factor > 0.0 && c.slope_speed_factor <= 1.0)) {
     return Error{"band controller: lookahead, clearances or slope options out of range"};
+  }
+  if (!(o.turn_in_place_max_speed_mps >= 0.0) || !std::isfinite(o.turn_in_place_max_speed_mps)) {
+    return Error{"local planner: turn_in_place_max_speed_mps must be finite and >= 0"};
   }
   KeepClearOptions k = o.keep_clear;
   k.robot_radius_m = o.band.robot_radius_m;
@@ -56,6 +60,18 @@ BandStatus LocalPlanner::set_plan(std::span<const Point2D> path, std::optional<d
   return s;
 }
 
+bool LocalPlanner::turning_at_goal(const Pose2D& robot,
+                                   const VelocityCommand& current) const noexcept {
+  if (!(std::fabs(current.linear_mps) <= o_.turn_in_place_max_speed_mps)) return false;
+  const ControlState s = control_.state();
+  if (s == ControlState::kTurningAtGoal || s == ControlState::kGoalReached) return true;
+  const auto path = band_.path();
+  if (path.empty()) return false;
+  // As the controller enters its goal branch; also right after a new path near the goal.
+  return std::hypot(robot.x_m - path.back().x_m, robot.y_m - path.back().y_m) <=
+         o_.control.xy_goal_tolerance_m;
+}
+
 LocalPlannerOutput LocalPlanner::step(const Pose2D& robot, const VelocityCommand& current,
                                       const ClearanceMap& clearance, double pitch_rad,
                                       double dt_s) noexcept {
@@ -67,7 +83,9 @@ LocalPlannerOutput LocalPlanner::step(const Pose2D& robot, const VelocityCommand
     out.status = plan_invalid_ ? LocalPlannerStatus::kInvalidPlan : LocalPlannerStatus::kIdle;
     return out;
   }
-  const BandStatus bs = band_.update(robot, clearance);
+  // Turning in place at the goal, the robot moves along no band: only the footprint matters.
+  const BandStatus bs = turning_at_goal(robot, current) ? band_.hold(robot, clearance)
+                                                        : band_.update(robot, clearance);
   out.band = bs;
   out.bubbles = band_.size();
   const bool ok = bs == BandStatus::kOk;

@@ -6,6 +6,7 @@
 #include "core/local_planner/local_planner.h"
 
 #include <cmath>
+#include <cstdint>
 #include <functional>
 #include <numbers>
 #include <vector>
@@ -624,6 +625,210 @@ TEST(LocalPlannerClosedLoop, NoPlanMeansStop) {
   out = lp.step({1.0, 3.0, 0.0}, {}, c, 0.0, 0.01);
   EXPECT_EQ(out.status, LocalPlannerStatus::kInvalidPlan);
   EXPECT_EQ(out.cmd, VelocityCommand{});
+}
+
+// ---- Goal turn on a tight goal --------------------------------------------------------------
+// The goal lies next to a wall (the wall at y = 0, the goal's bubble a few centimetres): the
+// localization's jitter takes the robot's own bubble below min_bubble_radius_m while it turns
+// in place there. A circular footprint turning in place sweeps only its own disc: the band
+// must not break for that, but must still break when an obstacle is inside the footprint.
+
+// Clearance to a wall along y = 0 and to a disc (a person) that the test moves.
+class WallAndPerson final : public ClearanceMap {
+ public:
+  Point2D person{50.0, 50.0};  // far away unless moved
+  double person_radius_m = 0.25;
+  [[nodiscard]] double clearance_m(double x, double y) const noexcept override {
+    const double to_person = std::hypot(x - person.x_m, y - person.y_m) - person_radius_m;
+    return std::max(0.0, std::min(y, to_person));
+  }
+  [[nodiscard]] bool covers(double, double) const noexcept override { return true; }
+};
+
+constexpr double kRobotRadius = 0.32;                // the options' default footprint
+const Point2D kTightGoal{5.0, kRobotRadius + 0.03};  // goal bubble 0.03 m
+
+std::vector<Point2D> path_to_tight_goal() {
+  return line({2.0, 0.8}, kTightGoal);
+}
+
+TEST(LocalPlannerGoalTurn, HoldJudgesOnlyTheFootprintOnBothSidesOfItsThreshold) {
+  const WallAndPerson c;
+  auto band = make_band();
+  ASSERT_EQ(band.set_path(path_to_tight_goal(), {2.0, 0.8, 0.0}, c), BandStatus::kOk);
+  // Own bubble 0.01 m (below min_bubble_radius_m, above 0): turning in place is fine ...
+  const Pose2D tight{4.96, kRobotRadius + 0.01, 1.0};
+  EXPECT_EQ(band.hold(tight, c), BandStatus::kOk);
+  EXPECT_EQ(band.size(), 2);
+  EXPECT_NEAR(band.bubbles()[0].radius_m, 0.01, 1e-12);
+  EXPECT_TRUE(band.reaches_path_end());
+  EXPECT_FALSE(band.path_blocked());
+  EXPECT_NEAR(band.length_m(), std::hypot(0.04, 0.02), 1e-12);
+  // ... driving on from there is not: the normal update keeps its margin.
+  EXPECT_EQ(band.update(tight, c), BandStatus::kStartInCollision);
+  // The footprint overlapping the wall by 0.01 m breaks the held band too.
+  EXPECT_EQ(band.hold({4.96, kRobotRadius - 0.01, 1.0}, c), BandStatus::kStartInCollision);
+  // Exactly at the goal: a band of zero length that is the path's end.
+  EXPECT_EQ(band.hold({kTightGoal.x_m, kTightGoal.y_m, 0.0}, c), BandStatus::kOk);
+  EXPECT_EQ(band.size(), 2);
+  EXPECT_EQ(band.length_m(), 0.0);
+  EXPECT_TRUE(band.reaches_path_end());
+  // update() takes over from the held band again once there is room.
+  EXPECT_EQ(band.update({4.8, 0.6, 0.0}, c), BandStatus::kOk);
+  EXPECT_TRUE(connected(band));
+  EXPECT_TRUE(band.reaches_path_end());
+  // A threshold above 0: both sides of it.
+  ElasticBandOptions o;
+  o.min_turn_in_place_radius_m = 0.015;
+  auto strict = make_band(o);
+  ASSERT_EQ(strict.set_path(path_to_tight_goal(), {2.0, 0.8, 0.0}, c), BandStatus::kOk);
+  EXPECT_EQ(strict.hold({4.96, kRobotRadius + 0.016, 0.0}, c), BandStatus::kOk);
+  EXPECT_EQ(strict.hold({4.96, kRobotRadius + 0.014, 0.0}, c), BandStatus::kStartInCollision);
+}
+
+TEST(LocalPlannerGoalTurn, HoldRejectsBadInputAndBadOptions) {
+  const WallAndPerson c;
+  auto band = make_band();
+  EXPECT_EQ(band.hold({5.0, 1.0, 0.0}, c), BandStatus::kNoPath);
+  ASSERT_EQ(band.set_path(path_to_tight_goal(), {2.0, 0.8, 0.0}, c), BandStatus::kOk);
+  EXPECT_EQ(band.hold({std::nan(""), 1.0, 0.0}, c), BandStatus::kInvalidInput);
+  ElasticBandOptions o;
+  o.min_turn_in_place_radius_m = -0.001;  // an overlapping footprint is never fine
+  ElasticBand e;
+  EXPECT_FALSE(e.init(o).ok());
+  o.min_turn_in_place_radius_m = o.min_bubble_radius_m + 0.001;  // stricter than driving on
+  EXPECT_FALSE(e.init(o).ok());
+  o.min_turn_in_place_radius_m = o.min_bubble_radius_m;
+  EXPECT_TRUE(e.init(o).ok());
+  LocalPlannerOptions lo;
+  lo.turn_in_place_max_speed_mps = -0.1;
+  LocalPlanner lp;
+  EXPECT_FALSE(lp.init(lo).ok());
+}
+
+TEST(LocalPlannerGoalTurn, TightOwnBubbleAtTheGoalOnBothSidesOfTheGoalRegion) {
+  const WallAndPerson c;
+  // A new path while the robot stands at the goal (as after a replan there), own bubble
+  // 0.01 m: the band cannot be laid, but the robot only has to turn: it does.
+  LocalPlanner lp;
+  ASSERT_TRUE(lp.init({}).ok());
+  const double tol = lp.options().control.xy_goal_tolerance_m;
+  const Pose2D inside{kTightGoal.x_m - (tol - 0.01), kRobotRadius + 0.01, 0.0};
+  EXPECT_EQ(lp.set_plan(path_to_tight_goal(), pi / 2, inside, c), BandStatus::kStartInCollision);
+  auto out = lp.step(inside, {}, c, 0.0, 0.01);
+  EXPECT_EQ(out.band, BandStatus::kOk);
+  EXPECT_EQ(out.status, LocalPlannerStatus::kTurningAtGoal);
+  EXPECT_FALSE(out.replan_requested);
+  EXPECT_EQ(out.cmd.linear_mps, 0.0);
+  EXPECT_GT(out.cmd.angular_radps, 0.0);
+  // Just outside the goal tolerance the robot would have to drive: the band breaks.
+  LocalPlanner far;
+  ASSERT_TRUE(far.init({}).ok());
+  const Pose2D outside{kTightGoal.x_m - (tol + 0.01), kRobotRadius + 0.01, 0.0};
+  (void)far.set_plan(path_to_tight_goal(), pi / 2, outside, c);
+  out = far.step(outside, {}, c, 0.0, 0.01);
+  EXPECT_EQ(out.status, LocalPlannerStatus::kBandBroken);
+  EXPECT_EQ(out.band, BandStatus::kStartInCollision);
+  EXPECT_TRUE(out.replan_requested);
+  // Inside the tolerance but still rolling faster than turn_in_place_max_speed_mps: the band
+  // is updated (with its margin) and breaks; at that speed exactly it is held.
+  LocalPlanner rolling;
+  ASSERT_TRUE(rolling.init({}).ok());
+  (void)rolling.set_plan(path_to_tight_goal(), pi / 2, inside, c);
+  const double vmax = rolling.options().turn_in_place_max_speed_mps;
+  out = rolling.step(inside, {vmax + 0.01, 0.0}, c, 0.0, 0.01);
+  EXPECT_EQ(out.status, LocalPlannerStatus::kBandBroken);
+  out = rolling.step(inside, {vmax, 0.0}, c, 0.0, 0.01);
+  EXPECT_EQ(out.status, LocalPlannerStatus::kTurningAtGoal);
+}
+
+// Turns a unicycle base, given a path to the tight goal while it stands 5 cm short of it
+// (inside the goal tolerance), to the heading pi/2 (a turn of nearly pi); the planner sees the pose
+// with a deterministic jitter in y of up to jitter_m (as AMCL's); `event` sees the last output and
+// may move the person. Stops at the first replan request or at the goal.
+struct GoalTurnRun {
+  LocalPlannerOutput last;
+  Pose2D pose;
+  bool replan_requested = false;
+  bool turned_at_goal = false;
+  double min_own_bubble_m = 1e9;      ///< as seen by the planner while turning at the goal
+  double prev_turn_rate_radps = 0.0;  ///< the command before the last
+};
+
+GoalTurnRun goal_turn_run(
+    WallAndPerson& c, double jitter_m,
+    const std::function<void(const LocalPlannerOutput&, WallAndPerson&)>& event = {}) {
+  LocalPlanner lp;
+  EXPECT_TRUE(lp.init({}).ok());
+  Pose2D p{kTightGoal.x_m - 0.05, kTightGoal.y_m, -pi / 2 + 0.2};
+  EXPECT_EQ(lp.set_plan(path_to_tight_goal(), pi / 2, p, c), BandStatus::kOk);
+  std::uint32_t lcg = 12345;  // deterministic jitter
+  auto jitter = [&] {
+    lcg = lcg * 1664525u + 1013904223u;
+    return jitter_m * (2.0 * static_cast<double>(lcg >> 8) / static_cast<double>(1u << 24) - 1.0);
+  };
+  GoalTurnRun r;
+  const double dt = 0.01;
+  for (double t = 0.0; t < 40.0; t += dt) {
+    if (event) event(r.last, c);
+    const Pose2D seen{p.x_m, p.y_m + jitter(), p.yaw_rad};
+    r.prev_turn_rate_radps = r.last.cmd.angular_radps;
+    r.last = lp.step(seen, r.last.cmd, c, 0.0, dt);
+    if (r.last.status == LocalPlannerStatus::kTurningAtGoal) {
+      r.turned_at_goal = true;
+      r.min_own_bubble_m = std::min(r.min_own_bubble_m, r.last.clearance_m);
+    }
+    if (r.last.replan_requested) {
+      r.replan_requested = true;
+      break;
+    }
+    const VelocityCommand& v = r.last.cmd;
+    p.x_m += v.linear_mps * dt * std::cos(p.yaw_rad);
+    p.y_m += v.linear_mps * dt * std::sin(p.yaw_rad);
+    p.yaw_rad = normalize_angle(p.yaw_rad + v.angular_radps * dt);
+    if (r.last.status == LocalPlannerStatus::kGoalReached && v == VelocityCommand{}) break;
+  }
+  r.pose = p;
+  return r;
+}
+
+TEST(LocalPlannerGoalTurn, JitterDuringTheFinalTurnDoesNotBreakTheBand) {
+  WallAndPerson c;
+  // 2.5 cm of jitter on a goal bubble of 3 cm: the own bubble seen dips below
+  // min_bubble_radius_m (0.02) during the half turn, never below 0.
+  const auto r = goal_turn_run(c, 0.025);
+  EXPECT_TRUE(r.turned_at_goal);
+  EXPECT_LT(r.min_own_bubble_m, 0.02);
+  EXPECT_GE(r.min_own_bubble_m, 0.0);
+  EXPECT_FALSE(r.replan_requested);
+  EXPECT_EQ(r.last.status, LocalPlannerStatus::kGoalReached);
+  EXPECT_LT(std::fabs(angle_diff(r.pose.yaw_rad, pi / 2)), 0.1);
+  EXPECT_LT(std::hypot(r.pose.x_m - kTightGoal.x_m, r.pose.y_m - kTightGoal.y_m), 0.1);
+}
+
+TEST(LocalPlannerGoalTurn, APersonWalkingIntoTheTurningRobotStillBreaksTheBand) {
+  WallAndPerson c;
+  // Once the robot turns at the goal, a person walks down onto it at 0.3 m/s from 0.5 m.
+  bool walking = false;
+  const auto r = goal_turn_run(c, 0.0, [&](const LocalPlannerOutput& last, WallAndPerson& m) {
+    if (!walking && last.status == LocalPlannerStatus::kTurningAtGoal) {
+      walking = true;
+      m.person = {kTightGoal.x_m, kTightGoal.y_m + kRobotRadius + m.person_radius_m + 0.5};
+    }
+    if (walking) m.person.y_m -= 0.003;
+  });
+  ASSERT_TRUE(walking);
+  // The gap fell through (0, min_bubble_radius_m) with the turn going on ...
+  EXPECT_LT(r.min_own_bubble_m, 0.02);
+  EXPECT_GE(r.min_own_bubble_m, 0.0);
+  // ... and the band broke once the person was inside the footprint: stop at the emergency
+  // deceleration and ask for a new path.
+  EXPECT_TRUE(r.replan_requested);
+  EXPECT_EQ(r.last.status, LocalPlannerStatus::kBandBroken);
+  EXPECT_EQ(r.last.band, BandStatus::kStartInCollision);
+  EXPECT_LT(r.last.clearance_m, 0.0);
+  EXPECT_GT(r.prev_turn_rate_radps, 0.1);  // turning the short way, positive
+  EXPECT_NEAR(r.last.cmd.angular_radps, r.prev_turn_rate_radps - 2.0 * 0.01, 1e-9);
 }
 
 // ---- KeepClear: moving obstacles ----------------------------------------------------------
