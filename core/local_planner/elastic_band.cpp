@@ -392,10 +392,12 @@ BandStatus ElasticBand::update(const Pose2D& robot, const ClearanceMap& c) noexc
   return status_ = refine(c);
 }
 
-BandStatus ElasticBand::hold(const Pose2D& robot, const ClearanceMap& c) noexcept {
+BandStatus ElasticBand::hold(const Pose2D& robot, const ClearanceMap& c, double roll_m) noexcept {
   if (path_count_ == 0) return status_ = BandStatus::kNoPath;
   const Point2D r{robot.x_m, robot.y_m};
-  if (!finite(r) || !std::isfinite(robot.yaw_rad)) return status_ = BandStatus::kInvalidInput;
+  if (!finite(r) || !std::isfinite(robot.yaw_rad) || !std::isfinite(roll_m)) {
+    return status_ = BandStatus::kInvalidInput;
+  }
   const Point2D end = path_[static_cast<std::size_t>(path_count_ - 1)];
   // Two bubbles even where they coincide: update() moves the first with the robot, and the
   // band must still end at the path's end when it takes over.
@@ -404,8 +406,9 @@ BandStatus ElasticBand::hold(const Pose2D& robot, const ClearanceMap& c) noexcep
   count_ = 2;
   next_path_ = path_count_;
   blocked_ = false;
-  // Turning in place needs no room beyond the footprint: only an obstacle inside it counts.
-  if (bubbles_[0].radius_m < o_.min_turn_in_place_radius_m) {
+  // Turning in place needs no room beyond the footprint (only an obstacle inside it counts),
+  // braking to a stop the distance it still rolls.
+  if (bubbles_[0].radius_m < o_.min_turn_in_place_radius_m + std::max(0.0, roll_m)) {
     return status_ = BandStatus::kStartInCollision;
   }
   return status_ = BandStatus::kOk;

@@ -53,9 +53,9 @@ struct ElasticBandOptions {
   double gradient_step_m = 0.05;   ///< finite differences of the clearance
   double max_detour_m = 0.6;       ///< sideways search for free space around a blocked point
   double max_skip_m = 2.0;         ///< path length in collision a detour may skip
-  /// The robot's own bubble while it turns in place (hold()): smaller, an obstacle is inside
-  /// the footprint. 0: the footprint's edge may touch an obstacle's, not overlap it. At most
-  /// min_bubble_radius_m.
+  /// The robot's own bubble while it turns in place (hold(), not rolling): smaller, an
+  /// obstacle is inside the footprint. 0: the footprint's edge may touch an obstacle's, not
+  /// overlap it. At most min_bubble_radius_m.
   double min_turn_in_place_radius_m = 0.0;
 };
 
@@ -81,12 +81,13 @@ class ElasticBand {
                       const ClearanceMap& clearance) noexcept;
   /// One cycle: follow the robot, connect the path, deform and refine. Real-time safe.
   BandStatus update(const Pose2D& robot, const ClearanceMap& clearance) noexcept;
-  /// One cycle of a robot that turns in place (inside the goal region, stopped): the band
-  /// becomes two bubbles, the robot's and the path's last point's, the path counts as connected and
-  /// not blocked, and the status is kOk while the robot's bubble is at least
-  /// min_turn_in_place_radius_m (else kStartInCollision). No deformation: the robot does not
-  /// move along the band. update() takes over again from this band. Real-time safe.
-  BandStatus hold(const Pose2D& robot, const ClearanceMap& clearance) noexcept;
+  /// One cycle of a robot that only brakes and turns in place (inside the goal region): the
+  /// band becomes two bubbles, the robot's and the path's last point's, the path counts as
+  /// connected and not blocked, and the status is kOk while the robot's bubble is at least
+  /// min_turn_in_place_radius_m + `roll_m` (the distance it still rolls while it brakes),
+  /// else kStartInCollision. No deformation: the robot does not move along the band. update()
+  /// takes over again from this band. Real-time safe.
+  BandStatus hold(const Pose2D& robot, const ClearanceMap& clearance, double roll_m) noexcept;
   /// Drops the path and the band. Real-time safe.
   void clear() noexcept;
 

@@ -23,9 +23,6 @@ Expected<void> LocalPlanner::init(const LocalPlannerOptions& o) {
       !(c.max_slope_rad > 0.0) || !(c.slope_speed_factor > 0.0 && c.slope_speed_factor <= 1.0)) {
     return Error{"band controller: lookahead, clearances or slope options out of range"};
   }
-  if (!(o.turn_in_place_max_speed_mps >= 0.0) || !std::isfinite(o.turn_in_place_max_speed_mps)) {
-    return Error{"local planner: turn_in_place_max_speed_mps must be finite and >= 0"};
-  }
   KeepClearOptions k = o.keep_clear;
   k.robot_radius_m = o.band.robot_radius_m;
   k.accel_mps2 = c.max_accel_mps2;
@@ -60,9 +57,7 @@ BandStatus LocalPlanner::set_plan(std::span<const Point2D> path, std::optional<d
   return s;
 }
 
-bool LocalPlanner::turning_at_goal(const Pose2D& robot,
-                                   const VelocityCommand& current) const noexcept {
-  if (!(std::fabs(current.linear_mps) <= o_.turn_in_place_max_speed_mps)) return false;
+bool LocalPlanner::in_goal_region(const Pose2D& robot) const noexcept {
   const ControlState s = control_.state();
   if (s == ControlState::kTurningAtGoal || s == ControlState::kGoalReached) return true;
   const auto path = band_.path();
@@ -83,9 +78,14 @@ LocalPlannerOutput LocalPlanner::step(const Pose2D& robot, const VelocityCommand
     out.status = plan_invalid_ ? LocalPlannerStatus::kInvalidPlan : LocalPlannerStatus::kIdle;
     return out;
   }
-  // Turning in place at the goal, the robot moves along no band: only the footprint matters.
-  const BandStatus bs = turning_at_goal(robot, current) ? band_.hold(robot, clearance)
-                                                        : band_.update(robot, clearance);
+  // In the goal region the controller only brakes and turns in place: no band is driven, the
+  // robot's own bubble needs only the distance it still rolls (at the controller's braking)
+  // — while that is within the driving margin; rolling farther, the band is updated.
+  const double roll_m = current.linear_mps * current.linear_mps / (2.0 * o_.control.max_decel_mps2);
+  const bool hold = in_goal_region(robot) &&
+                    roll_m <= o_.band.min_bubble_radius_m - o_.band.min_turn_in_place_radius_m;
+  const BandStatus bs =
+      hold ? band_.hold(robot, clearance, roll_m) : band_.update(robot, clearance);
   out.band = bs;
   out.bubbles = band_.size();
   const bool ok = bs == BandStatus::kOk;

@@ -2,10 +2,11 @@
 // The local planner of the control loop: an elastic band on the local costmap and the
 // velocity controller that drives along it, with the decisions the navigator needs —
 // stop when the band breaks, ask for a new global path when the path is blocked. Inside the
-// goal region and stopped, the robot only turns in place to the goal heading: the band is then
-// held (ElasticBand::hold()) and breaks only on an obstacle inside the footprint, not on the
-// margin the robot would need to drive on (a tight goal and the localization's jitter would
-// otherwise stop the final turn and ask for new paths over and over). One call per control
+// goal region the robot only brakes and turns in place to the goal heading: the band is then
+// held (ElasticBand::hold()) and asks of the robot's own bubble only the distance it still
+// rolls — not the margin it would need to drive on, which a tight goal and the localization's
+// jitter would otherwise break, stopping the final turn and asking for new paths over and
+// over. An obstacle inside the footprint still breaks it. One call per control
 // cycle; everything is sized by init() and step() is real-time safe.
 //
 //   LocalPlanner lp;  lp.init(options);                       // start-up
@@ -31,9 +32,6 @@ struct LocalPlannerOptions {
   /// Its robot_radius_m, accel_mps2 and decel_mps2 are taken from `band` and `control` by
   /// init() (one footprint, one set of limits).
   KeepClearOptions keep_clear;
-  /// Inside the goal region, the robot counts as turning in place (the band is held) while
-  /// its linear speed is at most this; faster, it still rolls and the band is updated.
-  double turn_in_place_max_speed_mps = 0.01;
 };
 
 enum class LocalPlannerStatus {
@@ -89,10 +87,9 @@ class LocalPlanner {
   [[nodiscard]] const LocalPlannerOptions& options() const noexcept { return o_; }
 
  private:
-  /// In the goal region (the controller turns to, or stopped at, the goal heading, or the
-  /// robot is within the xy tolerance of the path's end) and not rolling. Real-time safe.
-  [[nodiscard]] bool turning_at_goal(const Pose2D& robot,
-                                     const VelocityCommand& current) const noexcept;
+  /// In the goal region: the controller turns to (or stopped at) the goal heading, or the
+  /// robot is within the xy tolerance of the path's end. Real-time safe.
+  [[nodiscard]] bool in_goal_region(const Pose2D& robot) const noexcept;
 
   LocalPlannerOptions o_;
   ElasticBand band_;

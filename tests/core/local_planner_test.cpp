@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <functional>
 #include <numbers>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -658,7 +659,7 @@ TEST(LocalPlannerGoalTurn, HoldJudgesOnlyTheFootprintOnBothSidesOfItsThreshold) 
   ASSERT_EQ(band.set_path(path_to_tight_goal(), {2.0, 0.8, 0.0}, c), BandStatus::kOk);
   // Own bubble 0.01 m (below min_bubble_radius_m, above 0): turning in place is fine ...
   const Pose2D tight{4.96, kRobotRadius + 0.01, 1.0};
-  EXPECT_EQ(band.hold(tight, c), BandStatus::kOk);
+  EXPECT_EQ(band.hold(tight, c, 0.0), BandStatus::kOk);
   EXPECT_EQ(band.size(), 2);
   EXPECT_NEAR(band.bubbles()[0].radius_m, 0.01, 1e-12);
   EXPECT_TRUE(band.reaches_path_end());
@@ -667,9 +668,9 @@ TEST(LocalPlannerGoalTurn, HoldJudgesOnlyTheFootprintOnBothSidesOfItsThreshold) 
   // ... driving on from there is not: the normal update keeps its margin.
   EXPECT_EQ(band.update(tight, c), BandStatus::kStartInCollision);
   // The footprint overlapping the wall by 0.01 m breaks the held band too.
-  EXPECT_EQ(band.hold({4.96, kRobotRadius - 0.01, 1.0}, c), BandStatus::kStartInCollision);
+  EXPECT_EQ(band.hold({4.96, kRobotRadius - 0.01, 1.0}, c, 0.0), BandStatus::kStartInCollision);
   // Exactly at the goal: a band of zero length that is the path's end.
-  EXPECT_EQ(band.hold({kTightGoal.x_m, kTightGoal.y_m, 0.0}, c), BandStatus::kOk);
+  EXPECT_EQ(band.hold({kTightGoal.x_m, kTightGoal.y_m, 0.0}, c, 0.0), BandStatus::kOk);
   EXPECT_EQ(band.size(), 2);
   EXPECT_EQ(band.length_m(), 0.0);
   EXPECT_TRUE(band.reaches_path_end());
@@ -682,16 +683,20 @@ TEST(LocalPlannerGoalTurn, HoldJudgesOnlyTheFootprintOnBothSidesOfItsThreshold) 
   o.min_turn_in_place_radius_m = 0.015;
   auto strict = make_band(o);
   ASSERT_EQ(strict.set_path(path_to_tight_goal(), {2.0, 0.8, 0.0}, c), BandStatus::kOk);
-  EXPECT_EQ(strict.hold({4.96, kRobotRadius + 0.016, 0.0}, c), BandStatus::kOk);
-  EXPECT_EQ(strict.hold({4.96, kRobotRadius + 0.014, 0.0}, c), BandStatus::kStartInCollision);
+  EXPECT_EQ(strict.hold({4.96, kRobotRadius + 0.016, 0.0}, c, 0.0), BandStatus::kOk);
+  EXPECT_EQ(strict.hold({4.96, kRobotRadius + 0.014, 0.0}, c, 0.0), BandStatus::kStartInCollision);
+  // Still rolling: the distance the robot rolls on comes on top, on both sides.
+  EXPECT_EQ(strict.hold({4.96, kRobotRadius + 0.02, 0.0}, c, 0.004), BandStatus::kOk);
+  EXPECT_EQ(strict.hold({4.96, kRobotRadius + 0.02, 0.0}, c, 0.006), BandStatus::kStartInCollision);
 }
 
 TEST(LocalPlannerGoalTurn, HoldRejectsBadInputAndBadOptions) {
   const WallAndPerson c;
   auto band = make_band();
-  EXPECT_EQ(band.hold({5.0, 1.0, 0.0}, c), BandStatus::kNoPath);
+  EXPECT_EQ(band.hold({5.0, 1.0, 0.0}, c, 0.0), BandStatus::kNoPath);
   ASSERT_EQ(band.set_path(path_to_tight_goal(), {2.0, 0.8, 0.0}, c), BandStatus::kOk);
-  EXPECT_EQ(band.hold({std::nan(""), 1.0, 0.0}, c), BandStatus::kInvalidInput);
+  EXPECT_EQ(band.hold({std::nan(""), 1.0, 0.0}, c, 0.0), BandStatus::kInvalidInput);
+  EXPECT_EQ(band.hold({5.0, 1.0, 0.0}, c, std::nan("")), BandStatus::kInvalidInput);
   ElasticBandOptions o;
   o.min_turn_in_place_radius_m = -0.001;  // an overlapping footprint is never fine
   ElasticBand e;
@@ -700,10 +705,6 @@ TEST(LocalPlannerGoalTurn, HoldRejectsBadInputAndBadOptions) {
   EXPECT_FALSE(e.init(o).ok());
   o.min_turn_in_place_radius_m = o.min_bubble_radius_m;
   EXPECT_TRUE(e.init(o).ok());
-  LocalPlannerOptions lo;
-  lo.turn_in_place_max_speed_mps = -0.1;
-  LocalPlanner lp;
-  EXPECT_FALSE(lp.init(lo).ok());
 }
 
 TEST(LocalPlannerGoalTurn, TightOwnBubbleAtTheGoalOnBothSidesOfTheGoalRegion) {
@@ -730,16 +731,24 @@ TEST(LocalPlannerGoalTurn, TightOwnBubbleAtTheGoalOnBothSidesOfTheGoalRegion) {
   EXPECT_EQ(out.status, LocalPlannerStatus::kBandBroken);
   EXPECT_EQ(out.band, BandStatus::kStartInCollision);
   EXPECT_TRUE(out.replan_requested);
-  // Inside the tolerance but still rolling faster than turn_in_place_max_speed_mps: the band
-  // is updated (with its margin) and breaks; at that speed exactly it is held.
-  LocalPlanner rolling;
-  ASSERT_TRUE(rolling.init({}).ok());
-  (void)rolling.set_plan(path_to_tight_goal(), pi / 2, inside, c);
-  const double vmax = rolling.options().turn_in_place_max_speed_mps;
-  out = rolling.step(inside, {vmax + 0.01, 0.0}, c, 0.0, 0.01);
-  EXPECT_EQ(out.status, LocalPlannerStatus::kBandBroken);
-  out = rolling.step(inside, {vmax, 0.0}, c, 0.0, 0.01);
-  EXPECT_EQ(out.status, LocalPlannerStatus::kTurningAtGoal);
+  // Inside the tolerance, still rolling: the own bubble must hold the distance the robot
+  // rolls on braking (v² / 2 max_decel_mps2), on both sides; rolling farther than the driving
+  // margin (min_bubble_radius_m) the band is updated with that margin.
+  const double decel = LocalPlannerOptions{}.control.max_decel_mps2;
+  const double v_ok = std::sqrt(2.0 * decel * 0.009);     // rolls 9 mm on: 0.01 m suffices
+  const double v_far = std::sqrt(2.0 * decel * 0.011);    // 11 mm: it does not
+  const double v_drive = std::sqrt(2.0 * decel * 0.021);  // beyond the 2 cm driving margin
+  for (const auto& [v, want] : {std::pair{v_ok, LocalPlannerStatus::kTurningAtGoal},
+                                std::pair{v_far, LocalPlannerStatus::kBandBroken},
+                                std::pair{v_drive, LocalPlannerStatus::kBandBroken}}) {
+    LocalPlanner rolling;
+    ASSERT_TRUE(rolling.init({}).ok());
+    (void)rolling.set_plan(path_to_tight_goal(), pi / 2, inside, c);
+    out = rolling.step(inside, {v, 0.0}, c, 0.0, 0.01);
+    EXPECT_EQ(out.status, want) << "at " << v << " m/s";
+    EXPECT_EQ(out.band, want == LocalPlannerStatus::kBandBroken ? BandStatus::kStartInCollision
+                                                                : BandStatus::kOk);
+  }
 }
 
 // Turns a unicycle base, given a path to the tight goal while it stands 5 cm short of it
