@@ -6,8 +6,8 @@
 // held (ElasticBand::hold()) and asks of the robot's own bubble only the distance it still
 // rolls — not the margin it would need to drive on, which a tight goal and the localization's
 // jitter would otherwise break, stopping the final turn and asking for new paths over and
-// over. An obstacle inside the footprint still breaks it. One call per control
-// cycle; everything is sized by init() and step() is real-time safe.
+// over. An obstacle inside the footprint still breaks it. One call per control cycle;
+// everything is sized by init() and step() is real-time safe.
 //
 //   LocalPlanner lp;  lp.init(options);                       // start-up
 //   lp.set_plan(path, goal_yaw, robot, clearance);             // when a global path arrives
