@@ -1,6 +1,7 @@
 #include "core/local_planner/local_planner.h"
 
 #include <algorithm>
+#include <cmath>
 
 namespace incline::core {
 
@@ -56,6 +57,16 @@ BandStatus LocalPlanner::set_plan(std::span<const Point2D> path, std::optional<d
   return s;
 }
 
+bool LocalPlanner::in_goal_region(const Pose2D& robot) const noexcept {
+  const ControlState s = control_.state();
+  if (s == ControlState::kTurningAtGoal || s == ControlState::kGoalReached) return true;
+  const auto path = band_.path();
+  if (path.empty()) return false;
+  // As the controller enters its goal branch; also right after a new path near the goal.
+  return std::hypot(robot.x_m - path.back().x_m, robot.y_m - path.back().y_m) <=
+         o_.control.xy_goal_tolerance_m;
+}
+
 LocalPlannerOutput LocalPlanner::step(const Pose2D& robot, const VelocityCommand& current,
                                       const ClearanceMap& clearance, double pitch_rad,
                                       double dt_s) noexcept {
@@ -67,7 +78,14 @@ LocalPlannerOutput LocalPlanner::step(const Pose2D& robot, const VelocityCommand
     out.status = plan_invalid_ ? LocalPlannerStatus::kInvalidPlan : LocalPlannerStatus::kIdle;
     return out;
   }
-  const BandStatus bs = band_.update(robot, clearance);
+  // In the goal region the controller only brakes and turns in place: no band is driven, the
+  // robot's own bubble needs only the distance it still rolls (at the controller's braking)
+  // — while that is within the driving margin; rolling farther, the band is updated.
+  const double roll_m = current.linear_mps * current.linear_mps / (2.0 * o_.control.max_decel_mps2);
+  const bool hold = in_goal_region(robot) &&
+                    roll_m <= o_.band.min_bubble_radius_m - o_.band.min_turn_in_place_radius_m;
+  const BandStatus bs =
+      hold ? band_.hold(robot, clearance, roll_m) : band_.update(robot, clearance);
   out.band = bs;
   out.bubbles = band_.size();
   const bool ok = bs == BandStatus::kOk;

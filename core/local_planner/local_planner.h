@@ -1,8 +1,13 @@
 #pragma once
 // The local planner of the control loop: an elastic band on the local costmap and the
 // velocity controller that drives along it, with the decisions the navigator needs —
-// stop when the band breaks, ask for a new global path when the path is blocked. One call per
-// control cycle; everything is sized by init() and step() is real-time safe.
+// stop when the band breaks, ask for a new global path when the path is blocked. Inside the
+// goal region the robot only brakes and turns in place to the goal heading: the band is then
+// held (ElasticBand::hold()) and asks of the robot's own bubble only the distance it still
+// rolls — not the margin it would need to drive on, which a tight goal and the localization's
+// jitter would otherwise break, stopping the final turn and asking for new paths over and
+// over. An obstacle inside the footprint still breaks it. One call per control cycle;
+// everything is sized by init() and step() is real-time safe.
 //
 //   LocalPlanner lp;  lp.init(options);                       // start-up
 //   lp.set_plan(path, goal_yaw, robot, clearance);             // when a global path arrives
@@ -82,6 +87,10 @@ class LocalPlanner {
   [[nodiscard]] const LocalPlannerOptions& options() const noexcept { return o_; }
 
  private:
+  /// In the goal region: the controller turns to (or stopped at) the goal heading, or the
+  /// robot is within the xy tolerance of the path's end. Real-time safe.
+  [[nodiscard]] bool in_goal_region(const Pose2D& robot) const noexcept;
+
   LocalPlannerOptions o_;
   ElasticBand band_;
   BandController control_;
