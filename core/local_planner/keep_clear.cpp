@@ -200,8 +200,21 @@ bool KeepClear::mover_conflict(double now_s, const Pose2D& robot, const Velocity
   const double v_now = std::max(0.0, cur.linear_mps);
   const double v_fast = std::max({v_now, req.linear_mps, v_slow});
   const double H = o_.mover_horizon_s;
+  // The band's points once per cycle, shared by every mover (each point_along() walks the band
+  // from its start).
+  std::array<Point2D, kMaxMoverProbes + 1> pts;
+  bool have_pts = false;
   for (const TrackedObstacle& m : movers) {
     if (!m.moving) continue;
+    if (!have_pts) {
+      for (int k = 0; k <= n; ++k) {
+        const double along = static_cast<double>(k) * step;
+        Point2D p{robot.x_m + along * hx, robot.y_m + along * hy};
+        if (band.size() >= 2) p = BandController::point_along(band, along);
+        pts[static_cast<std::size_t>(k)] = p;
+      }
+      have_pts = true;
+    }
     // Where the mover is now (the track is as of its last scan).
     const double lag = std::clamp(now_s - m.last_seen_s, 0.0, 0.5);
     const double mx = m.position.x_m + m.velocity.x_m * lag;
@@ -217,8 +230,7 @@ bool KeepClear::mover_conflict(double now_s, const Pose2D& robot, const Velocity
     double m_out = -kInf;
     for (int k = 0; k <= n; ++k) {
       const double along = static_cast<double>(k) * step;
-      Point2D p{robot.x_m + along * hx, robot.y_m + along * hy};
-      if (band.size() >= 2) p = BandController::point_along(band, along);
+      const Point2D& p = pts[static_cast<std::size_t>(k)];
       const double dx = mx - p.x_m;
       const double dy = my - p.y_m;
       const double c = dx * dx + dy * dy - R * R;
