@@ -178,6 +178,11 @@ local_planner:                 # Elastic Band, names as in eband_local_planner
   near_obstacle_speed_mps: 0.3
   near_obstacle_distance_m: 0.5
   rotate_in_place_angle_rad: 0.6
+  roll_off_angle_rad: 0.5        # a start turn ends here already when the own bubble is ...
+  roll_off_clearance_m: 0.15     # ... at least this: the robot rolls off on the turn's last part
+  slope_edge_clearance_m: 0.10   # on a slope the speed rule counts the free radius this much more
+  slope_edge_min_pitch_rad: 0.035  # ... from this pitch (2 deg)
+  yaw_goal_tolerance_rad: 0.18   # the final turn ends inside this (at most 0.6 x navigator's)
 
 keep_clear:                    # people walking into the robot or its way (core/local_planner/keep_clear.h)
   enabled: true

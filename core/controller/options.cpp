@@ -138,11 +138,17 @@ ControllerOptions controller_options(const service::Config& c, Mode mode) {
   ctl.rotate_in_place_above_rad = lp.rotate_in_place_angle_rad;
   ctl.rotate_in_place_until_rad =
       std::min(ctl.rotate_in_place_until_rad, 0.5 * lp.rotate_in_place_angle_rad);
+  // Rolling off ends a turn in place below the angle that starts one (else it would not end).
+  ctl.roll_off_heading_rad = std::min(lp.roll_off_angle_rad, 0.95 * lp.rotate_in_place_angle_rad);
+  ctl.roll_off_clearance_m = lp.roll_off_clearance_m;
+  ctl.slope_edge_clearance_m = lp.slope_edge_clearance_m;
+  ctl.slope_edge_min_pitch_rad = lp.slope_edge_min_pitch_rad;
   // The controller stops inside this; the navigator checks the goal's own tolerance.
   ctl.xy_goal_tolerance_m =
       std::min(ctl.xy_goal_tolerance_m, 0.6 * c.navigator.default_tolerance_xy_m);
+  ctl.goal_stop_short_m = 0.5 * ctl.xy_goal_tolerance_m;
   ctl.yaw_goal_tolerance_rad =
-      std::min(ctl.yaw_goal_tolerance_rad, 0.6 * c.navigator.default_tolerance_yaw_rad);
+      std::min(lp.yaw_goal_tolerance_rad, 0.6 * c.navigator.default_tolerance_yaw_rad);
 
   // Keeping clear of people; its footprint and limits come from the band and the controller
   // (LocalPlanner::init).

@@ -28,6 +28,22 @@ Point2D BandController::point_along(std::span<const Bubble> band, double distanc
   return band.back().center;
 }
 
+double BandController::clearance_slope_limit(double r, double pitch) const noexcept {
+  const double p = std::fabs(pitch);
+  if (o_.slope_edge_clearance_m > 0.0 && p >= o_.slope_edge_min_pitch_rad) {
+    r += o_.slope_edge_clearance_m;
+  }
+  double v = o_.max_speed_mps;
+  if (r < o_.slow_clearance_m) {
+    const double s = std::clamp(
+        (r - o_.stop_clearance_m) / (o_.slow_clearance_m - o_.stop_clearance_m), 0.0, 1.0);
+    v = std::min(v, o_.min_speed_near_obstacles_mps +
+                        s * (o_.max_speed_mps - o_.min_speed_near_obstacles_mps));
+  }
+  const double slope = std::min(1.0, p / o_.max_slope_rad);
+  return std::min(v, o_.max_speed_mps * (1.0 - (1.0 - o_.slope_speed_factor) * slope));
+}
+
 double BandController::turn_in_place(double e) const noexcept {
   // The fastest turn that can still stop on the target: ω = √(2 α |e|), capped.
   const double w =
@@ -104,6 +120,9 @@ ControlOutput BandController::compute(const Pose2D& robot, std::span<const Bubbl
       state_ = ControlState::kFollowing;
     } else if (std::fabs(e) <= o_.rotate_in_place_above_rad && std::fabs(cur.linear_mps) > 0.05) {
       state_ = ControlState::kFollowing;  // already rolling and roughly aligned: just steer
+    } else if (std::fabs(e) <= o_.roll_off_heading_rad &&
+               band.front().radius_m >= o_.roll_off_clearance_m) {
+      state_ = ControlState::kFollowing;  // room around: roll off on the turn's last part
     } else {
       out.cmd = limit({0.0, turn_in_place(e)}, cur, dt, o_.max_decel_mps2);
       out.state = state_;
@@ -112,18 +131,10 @@ ControlOutput BandController::compute(const Pose2D& robot, std::span<const Bubbl
   }
 
   // Speed limit: obstacles (the robot's own bubble), slope, and stopping at the band's end.
-  double vmax = o_.max_speed_mps;
-  const double clear = band.front().radius_m;
-  if (clear < o_.slow_clearance_m) {
-    const double s = std::clamp(
-        (clear - o_.stop_clearance_m) / (o_.slow_clearance_m - o_.stop_clearance_m), 0.0, 1.0);
-    vmax = std::min(vmax, o_.min_speed_near_obstacles_mps +
-                              s * (o_.max_speed_mps - o_.min_speed_near_obstacles_mps));
-  }
-  const double slope = std::min(1.0, std::fabs(pitch) / o_.max_slope_rad);
-  vmax *= 1.0 - (1.0 - o_.slope_speed_factor) * slope;
+  double vmax = clearance_slope_limit(band.front().radius_m, pitch);
   // Reach the end of the band (the goal, or a temporary end) at zero speed.
-  vmax = std::min(vmax, std::sqrt(2.0 * o_.max_decel_mps2 * to_end));
+  const double short_m = band_ends_at_goal ? o_.goal_stop_short_m : 0.0;
+  vmax = std::min(vmax, std::sqrt(2.0 * o_.max_decel_mps2 * std::max(0.0, to_end - short_m)));
   out.speed_limit_mps = vmax;
   // Forward speed falls with the heading error; the turn follows the error.
   const double v = vmax * std::max(0.0, std::cos(e)) *

@@ -2,10 +2,11 @@
 // Differential-drive velocity control along an elastic band (as eband_local_planner's
 // trajectory controller, for a base that cannot move sideways): the robot steers for a carrot
 // point `lookahead_m` along the band, turns in place when the band leaves at a large angle (at
-// the start of a plan in particular), slows down near obstacles, on slopes and towards the end
-// of the band, turns in place to the goal heading inside the goal tolerance, and stops — at
-// the emergency deceleration — when told the band is broken. Speed and acceleration limits
-// default to the Segway RMP100 (1.0 m/s, 1.0 rad/s). Real-time safe.
+// the start of a plan in particular; it rolls off on the turn's last part where its own bubble
+// leaves room), slows down near obstacles, on slopes (the smaller of the two limits) and
+// towards the end of the band, turns in place to the goal heading inside the goal tolerance,
+// and stops — at the emergency deceleration — when told the band is broken. Speed and
+// acceleration limits default to the Segway RMP100 (1.0 m/s, 1.0 rad/s). Real-time safe.
 
 #include <optional>
 #include <span>
@@ -29,20 +30,40 @@ struct BandControllerOptions {
   double max_turn_accel_radps2 = 1.5;
   double emergency_decel_mps2 = 2.0;  ///< stopping for a broken band
   double xy_goal_tolerance_m = 0.1;
+  /// Towards the goal (a band that ends there) the braking aims this far short of it: the
+  /// base's lag carries it on by about v · 0.1 s, which at the goal region's edge had left it
+  /// up to 0.15 m past the goal (the navigator's tolerance). Below xy_goal_tolerance_m, so
+  /// the robot still reaches the goal region rolling.
+  double goal_stop_short_m = 0.0;
   double yaw_goal_tolerance_rad = 0.1;
   double rotate_in_place_above_rad = 0.8;   ///< heading error that starts a turn in place
   double rotate_in_place_until_rad = 0.15;  ///< ... and the error that ends it
-  double lookahead_m = 0.6;                 ///< carrot distance along the band
-  double heading_gain = 2.0;                ///< angular rate per radian of heading error
+  // Rolling off: a turn in place ends already at roll_off_heading_rad (between the two above)
+  // when the robot's own bubble is at least roll_off_clearance_m — the robot then drives off
+  // on a curve while the heading error closes (at the reduced speed of a large error), which
+  // the bubble has room for. roll_off_heading_rad ≤ rotate_in_place_until_rad: off.
+  double roll_off_heading_rad = 0.15;
+  double roll_off_clearance_m = 0.15;
+  double lookahead_m = 0.6;   ///< carrot distance along the band
+  double heading_gain = 2.0;  ///< angular rate per radian of heading error
   // Slower near obstacles: full speed above slow_clearance_m of free space around the robot,
   // scaled down linearly to min_speed_near_obstacles_mps at stop_clearance_m.
   double slow_clearance_m = 0.6;
   double stop_clearance_m = 0.05;
   double min_speed_near_obstacles_mps = 0.15;
   // Slower on slopes: the speed limit falls linearly with |pitch| to slope_speed_factor at
-  // max_slope_rad (10°, the climbable limit).
+  // max_slope_rad (10°, the climbable limit). The slope's limit and the obstacles' are
+  // separate limits: the smaller applies (not their product, which slowed a robot on a narrow
+  // ramp below either).
   double max_slope_rad = 0.17453292519943295;
   double slope_speed_factor = 0.5;
+  // On a slope (|pitch| ≥ slope_edge_min_pitch_rad) the obstacles' limit reads the free radius
+  // this much larger: a slope's side edges are already marked untraversable over a band this
+  // wide inside the drop (maps/traverse slope_edge_band_m, the paper's "marked as occupied for
+  // safety"); the band keeps its bubbles out of that band, the speed need not keep a second
+  // margin from it. 0: off.
+  double slope_edge_clearance_m = 0.0;
+  double slope_edge_min_pitch_rad = 0.03490658503988659;  ///< 2°
 };
 
 enum class ControlState {
@@ -85,6 +106,11 @@ class BandController {
   /// Real-time safe.
   [[nodiscard]] static Point2D point_along(std::span<const Bubble> band,
                                            double distance_m) noexcept;
+
+  /// The speed limit of the obstacles and the slope for a robot whose own bubble has
+  /// `free_radius_m` at `pitch_rad`: the smaller of the two rules (see the options). Real-time
+  /// safe.
+  [[nodiscard]] double clearance_slope_limit(double free_radius_m, double pitch_rad) const noexcept;
 
  private:
   VelocityCommand limit(const VelocityCommand& want, const VelocityCommand& current, double dt_s,

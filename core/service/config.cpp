@@ -539,6 +539,11 @@ void read_all(Ctx& ctx, const YAML::Node& root, Config& c) {
     s.number("near_obstacle_speed_mps", e.near_obstacle_speed_mps, positive(2.0));
     s.number("near_obstacle_distance_m", e.near_obstacle_distance_m, nonneg(10.0));
     s.number("rotate_in_place_angle_rad", e.rotate_in_place_angle_rad, positive(std::numbers::pi));
+    s.number("roll_off_angle_rad", e.roll_off_angle_rad, nonneg(std::numbers::pi));
+    s.number("roll_off_clearance_m", e.roll_off_clearance_m, nonneg(10.0));
+    s.number("slope_edge_clearance_m", e.slope_edge_clearance_m, nonneg(1.0));
+    s.number("slope_edge_min_pitch_rad", e.slope_edge_min_pitch_rad, nonneg(std::numbers::pi / 2));
+    s.number("yaw_goal_tolerance_rad", e.yaw_goal_tolerance_rad, positive(std::numbers::pi));
     s.finish();
   }
   {

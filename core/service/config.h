@@ -255,6 +255,11 @@ struct LocalPlannerConfig {
   double near_obstacle_speed_mps = 0.3;
   double near_obstacle_distance_m = 0.5;
   double rotate_in_place_angle_rad = 0.6;
+  double roll_off_angle_rad = 0.5;
+  double roll_off_clearance_m = 0.15;
+  double slope_edge_clearance_m = 0.10;
+  double slope_edge_min_pitch_rad = 0.035;
+  double yaw_goal_tolerance_rad = 0.18;
   friend bool operator==(const LocalPlannerConfig&, const LocalPlannerConfig&) = default;
 };
 

@@ -62,5 +62,49 @@ TEST(ControllerOptions, TheFilterAcceptsTheConfigurationsLimits) {
   }
 }
 
+// The band controller's turn and ramp options (branch turns): from the file, with their caps.
+TEST(ControllerOptionsTurns, LocalPlannerTurnAndRampFieldsReachTheController) {
+  const auto c = parse_ok(
+      "local_planner:\n  roll_off_angle_rad: 0.4\n  roll_off_clearance_m: 0.2\n"
+      "  slope_edge_clearance_m: 0.05\n  slope_edge_min_pitch_rad: 0.05\n"
+      "  yaw_goal_tolerance_rad: 0.12\n");
+  const auto ctl = controller_options(c, Mode::kNavigate).local_planner.control;
+  EXPECT_DOUBLE_EQ(ctl.roll_off_heading_rad, 0.4);
+  EXPECT_DOUBLE_EQ(ctl.roll_off_clearance_m, 0.2);
+  EXPECT_DOUBLE_EQ(ctl.slope_edge_clearance_m, 0.05);
+  EXPECT_DOUBLE_EQ(ctl.slope_edge_min_pitch_rad, 0.05);
+  EXPECT_DOUBLE_EQ(ctl.yaw_goal_tolerance_rad, 0.12);
+  EXPECT_FALSE(service::parse_config("local_planner:\n  slope_edge_clearance_m: -0.1\n", "t.yaml",
+                                     std::string(INCLINE_SOURCE_DIR) + "/config")
+                   .ok());
+  EXPECT_FALSE(service::parse_config("local_planner:\n  yaw_goal_tolerance_rad: 0\n", "t.yaml",
+                                     std::string(INCLINE_SOURCE_DIR) + "/config")
+                   .ok());
+}
+
+TEST(ControllerOptionsTurns, CapsOnBothSides) {
+  service::Config c;  // navigator tolerance 0.3 rad; the controller's 0.18 (≤ 0.6 · 0.3)
+  auto ctl = controller_options(c, Mode::kNavigate).local_planner.control;
+  EXPECT_NEAR(ctl.yaw_goal_tolerance_rad, 0.18, 1e-12);
+  c.local_planner.yaw_goal_tolerance_rad = 0.19;  // above 0.6 · 0.3: capped
+  ctl = controller_options(c, Mode::kNavigate).local_planner.control;
+  EXPECT_NEAR(ctl.yaw_goal_tolerance_rad, 0.18, 1e-12);
+  c.local_planner.yaw_goal_tolerance_rad = 0.17;  // below: as given
+  ctl = controller_options(c, Mode::kNavigate).local_planner.control;
+  EXPECT_NEAR(ctl.yaw_goal_tolerance_rad, 0.17, 1e-12);
+  // The roll-off angle stays below the angle that starts a turn in place (0.6 · 0.95).
+  c.local_planner.roll_off_angle_rad = 0.56;
+  ctl = controller_options(c, Mode::kNavigate).local_planner.control;
+  EXPECT_NEAR(ctl.roll_off_heading_rad, 0.56, 1e-12);
+  c.local_planner.roll_off_angle_rad = 0.58;
+  ctl = controller_options(c, Mode::kNavigate).local_planner.control;
+  EXPECT_NEAR(ctl.roll_off_heading_rad, 0.57, 1e-12);
+  EXPECT_LT(ctl.roll_off_heading_rad, ctl.rotate_in_place_above_rad);
+  // The goal approach aims half the controller's xy tolerance (0.09 m) short.
+  EXPECT_NEAR(ctl.goal_stop_short_m, 0.045, 1e-12);
+  // The defaults: the ramp credit is the traverse map's slope-edge band.
+  EXPECT_DOUBLE_EQ(ctl.slope_edge_clearance_m, 0.10);
+}
+
 }  // namespace
 }  // namespace incline::core::controller

@@ -446,6 +446,174 @@ TEST(LocalPlannerControl, StopsAtTheEmergencyDecelerationWhenTheBandBreaks) {
 }
 
 // ---------------------------------------------------------------------------------------------
+// Turns and the ramp (turns): slope and clearance by the smaller, the slope-edge credit, rolling
+// off a start turn, the goal heading tolerance, the goal approach aimed short of the goal.
+
+TEST(LocalPlannerTurns, SlopeAndClearanceCombineByTheSmaller) {
+  BandControllerOptions o;  // slow 0.6 m, stop 0.05 m, min 0.15 m/s; slope factor 0.5 at 10°
+  BandController ctl(o);
+  const double p5 = 5.0 * pi / 180.0;  // slope rule: 1 − 0.5 · 0.5 = 0.75
+  // Clearance rule at r = 0.325: 0.575 < 0.75: the clearance decides, not 0.575 · 0.75.
+  EXPECT_NEAR(ctl.clearance_slope_limit(0.325, p5), 0.575, 1e-9);
+  // Wide open on the slope: the slope decides.
+  EXPECT_NEAR(ctl.clearance_slope_limit(0.7, p5), 0.75, 1e-9);
+  // Flat: the clearance rule alone, as before.
+  EXPECT_NEAR(ctl.clearance_slope_limit(0.325, 0.0), 0.575, 1e-9);
+  EXPECT_NEAR(ctl.clearance_slope_limit(0.7, 0.0), 1.0, 1e-9);
+  // Both sides of the crossing of the two rules (clearance 0.75 at r = 0.05 + 0.6/0.85 · 0.55).
+  const double r_eq = 0.05 + (0.75 - 0.15) / 0.85 * 0.55;
+  EXPECT_LT(ctl.clearance_slope_limit(r_eq - 0.01, p5), 0.75 - 1e-6);
+  EXPECT_NEAR(ctl.clearance_slope_limit(r_eq + 0.01, p5), 0.75, 1e-9);
+  // Driven: on the slope at r = 0.325 the robot settles at 0.575 (the product gave 0.43).
+  const auto v = drive_straight(ctl, p5, 0.325, 400);
+  EXPECT_NEAR(v.back().linear_mps, 0.575, 1e-6);
+}
+
+TEST(LocalPlannerTurns, SlopeEdgeCreditOnBothSidesOfItsPitch) {
+  BandControllerOptions o;
+  o.slope_edge_clearance_m = 0.1;
+  o.slope_edge_min_pitch_rad = 2.0 * pi / 180.0;
+  BandController ctl(o);
+  const double r = 0.155;  // the ramp's free radius on the café's true map
+  const double plain = 0.15 + (r - 0.05) / 0.55 * 0.85;
+  const double credited = 0.15 + (r + 0.1 - 0.05) / 0.55 * 0.85;
+  EXPECT_NEAR(ctl.clearance_slope_limit(r, 2.1 * pi / 180.0), credited, 1e-9);
+  EXPECT_NEAR(ctl.clearance_slope_limit(r, -2.1 * pi / 180.0), credited, 1e-9);  // downhill
+  EXPECT_NEAR(ctl.clearance_slope_limit(r, 1.9 * pi / 180.0), plain, 1e-9);
+  EXPECT_NEAR(ctl.clearance_slope_limit(r, 0.0), plain, 1e-9);
+  // Off (0 m): no credit on the slope either.
+  o.slope_edge_clearance_m = 0.0;
+  ctl.set_options(o);
+  EXPECT_NEAR(ctl.clearance_slope_limit(r, 5.0 * pi / 180.0), plain, 1e-9);
+  // The slope rule still caps the credited one: a wide credit cannot exceed it.
+  o.slope_edge_clearance_m = 1.0;
+  ctl.set_options(o);
+  EXPECT_NEAR(ctl.clearance_slope_limit(r, 5.0 * pi / 180.0), 0.75, 1e-9);
+}
+
+TEST(LocalPlannerTurns, RollsOffAStartTurnOnBothSidesOfItsAngleAndClearance) {
+  BandControllerOptions o;
+  o.rotate_in_place_above_rad = 0.6;
+  o.roll_off_heading_rad = 0.5;
+  o.roll_off_clearance_m = 0.15;
+  for (const auto& [yaw, radius, expect] :
+       {std::tuple{0.48, 0.16, ControlState::kFollowing},
+        {0.52, 0.16, ControlState::kTurningAtStart},  // error above the roll-off angle
+        {0.48, 0.14, ControlState::kTurningAtStart},  // own bubble too small
+        {0.13, 0.14, ControlState::kFollowing}}) {    // aligned: drives in any case
+    BandController ctl(o);
+    const auto band = straight_band(0.0, 3.0, 0.0, radius);
+    const auto out = ctl.compute({0.0, 0.0, yaw}, band, true, false, std::nullopt, {}, 0.0, 0.01);
+    EXPECT_EQ(out.state, expect) << yaw << " " << radius;
+    if (expect == ControlState::kFollowing) {
+      EXPECT_GT(out.cmd.linear_mps, 0.0);
+      EXPECT_LT(out.cmd.angular_radps, 0.0);  // still turning towards the band
+    } else {
+      EXPECT_EQ(out.cmd.linear_mps, 0.0);
+    }
+  }
+  // Off: roll_off_heading_rad at rotate_in_place_until_rad turns until 0.15 as before.
+  o.roll_off_heading_rad = o.rotate_in_place_until_rad;
+  BandController off(o);
+  const auto band = straight_band(0.0, 3.0, 0.0, 0.5);
+  EXPECT_EQ(off.compute({0.0, 0.0, 0.3}, band, true, false, std::nullopt, {}, 0.0, 0.01).state,
+            ControlState::kTurningAtStart);
+}
+
+// A start 1.2 rad off a straight band: turns in place, then (rolling off) drives off on the
+// turn's last part. Returns the largest distance from the band's line and the time to 0.3 m
+// along it.
+std::pair<double, double> start_drive(double roll_off_rad) {
+  BandControllerOptions o;
+  o.rotate_in_place_above_rad = 0.6;
+  o.roll_off_heading_rad = roll_off_rad;
+  o.roll_off_clearance_m = 0.15;
+  BandController ctl(o);
+  VelocityCommand cur;
+  Pose2D p{0.0, 0.0, 1.2};
+  double max_y = 0.0;
+  for (int i = 0; i < 1000; ++i) {
+    const auto band = straight_band(std::max(0.0, p.x_m), 3.0, 0.0, 0.16);
+    cur = ctl.compute(p, band, true, false, std::nullopt, cur, 0.0, 0.01).cmd;
+    p.yaw_rad += cur.angular_radps * 0.01;
+    p.x_m += cur.linear_mps * std::cos(p.yaw_rad) * 0.01;
+    p.y_m += cur.linear_mps * std::sin(p.yaw_rad) * 0.01;
+    max_y = std::max(max_y, std::fabs(p.y_m));
+    if (p.x_m >= 0.3) return {max_y, 0.01 * (i + 1)};
+  }
+  return {max_y, 1e9};
+}
+
+TEST(LocalPlannerTurns, RollingOffStaysInsideTheStartBubbleAndIsSooner) {
+  const auto [y_turn, t_turn] = start_drive(0.15);  // off: turns in place to 0.15 rad
+  const auto [y_roll, t_roll] = start_drive(0.5);
+  EXPECT_LT(y_roll, 0.05);  // well inside the 0.16 m own bubble
+  EXPECT_LT(t_roll, t_turn - 0.1);
+  EXPECT_LE(y_turn, y_roll);
+}
+
+TEST(LocalPlannerTurns, GoalHeadingToleranceOnBothSides) {
+  // Both sides of 0.18 in the controller.
+  BandControllerOptions o;
+  o.yaw_goal_tolerance_rad = 0.18;
+  const auto band = straight_band(0.0, 2.0, 0.0);
+  BandController a(o);
+  EXPECT_EQ(a.compute({1.95, 0.0, pi / 2 - 0.17}, band, true, true, pi / 2, {}, 0.0, 0.01).state,
+            ControlState::kGoalReached);
+  BandController b(o);
+  EXPECT_EQ(b.compute({1.95, 0.0, pi / 2 - 0.19}, band, true, true, pi / 2, {}, 0.0, 0.01).state,
+            ControlState::kTurningAtGoal);
+}
+
+// Drives a straight band to a goal with a base that lags the command by `lag_cycles` cycles;
+// returns the overshoot past the goal (m, negative: short of it).
+double goal_overshoot(const BandControllerOptions& o, int lag_cycles) {
+  BandController ctl(o);
+  std::vector<VelocityCommand> pipe(static_cast<std::size_t>(lag_cycles) + 1);
+  VelocityCommand cmd;
+  Pose2D p{0.0, 0.0, 0.0};
+  for (int i = 0; i < 2000; ++i) {
+    const auto band = straight_band(p.x_m, 3.0, 0.0);
+    cmd = ctl.compute(p, band, true, true, std::nullopt, cmd, 0.0, 0.01).cmd;
+    pipe.insert(pipe.begin(), cmd);
+    pipe.pop_back();
+    p.x_m += pipe.back().linear_mps * 0.01;
+    if (ctl.state() == ControlState::kGoalReached && pipe.back().linear_mps == 0.0 &&
+        cmd.linear_mps == 0.0) {
+      break;
+    }
+  }
+  return p.x_m - 3.0;
+}
+
+TEST(LocalPlannerTurns, TheGoalApproachAimsShortOfTheGoalForTheBasesLag) {
+  BandControllerOptions o;
+  o.xy_goal_tolerance_m = 0.09;
+  // A base 10 cycles (0.1 s) behind: aimed at the goal itself it ends well past it ...
+  o.goal_stop_short_m = 0.0;
+  const double plain = goal_overshoot(o, 10);
+  EXPECT_GT(plain, 0.07);
+  // ... aimed 0.045 m short, within the tolerance either way.
+  o.goal_stop_short_m = 0.045;
+  const double aimed = goal_overshoot(o, 10);
+  EXPECT_LT(aimed, plain - 0.03);
+  EXPECT_LT(std::fabs(aimed), 0.09);
+  // With no lag it still reaches the goal region (it does not stall short of it).
+  const double no_lag = goal_overshoot(o, 0);
+  EXPECT_LT(std::fabs(no_lag), 0.09);
+  // A temporary band end (not the goal) is approached to its end as before.
+  BandController ctl(o);
+  const auto band = straight_band(2.9, 3.0, 0.0);
+  const auto at_goal =
+      ctl.compute({2.9, 0.0, 0.0}, band, true, true, std::nullopt, {0.5, 0.0}, 0.0, 0.01);
+  BandController ctl2(o);
+  const auto temporary =
+      ctl2.compute({2.9, 0.0, 0.0}, band, true, false, std::nullopt, {0.5, 0.0}, 0.0, 0.01);
+  EXPECT_NEAR(temporary.speed_limit_mps, std::sqrt(2.0 * 1.0 * 0.1), 1e-9);
+  EXPECT_NEAR(at_goal.speed_limit_mps, std::sqrt(2.0 * 1.0 * (0.1 - 0.045)), 1e-9);
+}
+
+// ---------------------------------------------------------------------------------------------
 // Rotation recovery
 
 TEST(LocalPlannerRecovery, TurnsOneFullTurnAndReportsExhaustion) {
