@@ -1,0 +1,19 @@
+# Task 5 (../task5_person.yaml: goal (9.8, 8.6) on the platform by the ramp, person_1 appearing
+# at (2, 5) at t = 6 s and walking y = 5 between x = 2 and x = 7 at 0.8 m/s, back and forth)
+# from another start, so that the person avoidance is not fitted to task 5's one geometry.
+# Geometry: start east of table_1 facing north; the route crosses y = 5 at x ~ 4.5-5 at
+# t ~ 6-8 s with the person walking east towards the crossing from x = 2-3.
+world: ../../worlds/cafe.yaml
+seed: 1
+mapping:
+  route: [[1, 1], [2.6, 1.2], [1.4, 1.4], [7, 1], [10.6, 3.0], [10.6, 4.2], [8.0, 5.2], [7.8, 7.5], [3.6, 8.0], [2.6, 5.6], [3, 9.2], [8.5, 9.2], [11.5, 8], [11.5, 6.6]]
+  speed: 0.4
+navigation:
+  start: [4.4, 0.8, 1.5708]
+  initial_pose_error: [0.1, 0.1, 0.05]
+  global_localization: false
+  goals:
+    - {pose: [9.8, 8.6, 0.0], tolerance_xy: 0.15, tolerance_yaw: 0.3}
+  time_limit_s: 150
+  actors: [person_1]
+  faults: []
