@@ -82,6 +82,23 @@ Expected<void> KeepClear::init(const KeepClearOptions& o) {
       return Error{"keep_clear: mover_margin_m, mover_time_margin_s and standoff_m must be >= 0"};
     }
   }
+  if (o.leave_mover_paths) {
+    if (!pos(o.mover_path_horizon_s) || !pos(o.leave_speed_mps) ||
+        !pos(o.leave_reverse_speed_mps) || !pos(o.leave_check_max_m) ||
+        !(std::isfinite(o.leave_turn_rate_radps) && o.leave_turn_rate_radps >= 0.0)) {
+      return Error{
+          "keep_clear: mover_path_horizon_s, leave_speed_mps, leave_reverse_speed_mps and "
+          "leave_check_max_m must be > 0, leave_turn_rate_radps >= 0"};
+    }
+    if (!(std::isfinite(o.mover_path_margin_m) && o.mover_path_margin_m >= 0.0) ||
+        !(std::isfinite(o.leave_standoff_m) && o.leave_standoff_m >= 0.0) ||
+        !(std::isfinite(o.mover_time_margin_s) && o.mover_time_margin_s >= 0.0) ||
+        !pos(o.stop_decel_mps2) || !(std::isfinite(o.commit_margin_mps) && o.commit_margin_mps >= 0.0)) {
+      return Error{
+          "keep_clear: mover_path_margin_m, leave_standoff_m, mover_time_margin_s and "
+          "commit_margin_mps must be >= 0, stop_decel_mps2 > 0"};
+    }
+  }
   o_ = o;
   reset();
   return {};
@@ -290,6 +307,175 @@ bool KeepClear::mover_conflict(double now_s, const Pose2D& robot, const Velocity
   return conflict_m < kInf;
 }
 
+bool KeepClear::mover_path(double now_s, const Pose2D& robot, const TrackedObstacle& m,
+                           MoverPath& p) const noexcept {
+  const double speed = std::hypot(m.velocity.x_m, m.velocity.y_m);
+  if (!m.moving || !(speed > 1e-3) || !std::isfinite(speed)) return false;
+  const double lag = std::clamp(now_s - m.last_seen_s, 0.0, 0.5);
+  p.id = m.id;
+  p.mover = {m.position.x_m + m.velocity.x_m * lag, m.position.y_m + m.velocity.y_m * lag};
+  p.speed_mps = speed;
+  p.u = {m.velocity.x_m / speed, m.velocity.y_m / speed};
+  p.n = {-p.u.y_m, p.u.x_m};
+  const double rx = robot.x_m - p.mover.x_m;
+  const double ry = robot.y_m - p.mover.y_m;
+  p.along_m = rx * p.u.x_m + ry * p.u.y_m;
+  p.lat_m = rx * p.n.x_m + ry * p.n.y_m;
+  p.mover_radius_m = m.radius_m;
+  p.half_m = o_.robot_radius_m + m.radius_m + o_.mover_path_margin_m;
+  return true;
+}
+
+double KeepClear::arrival_s(const MoverPath& p, double along) const noexcept {
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  if (along < -p.half_m) return kInf;  // behind it: it walks away
+  const double t = std::max(0.0, along - p.half_m) / p.speed_mps;
+  return t > o_.mover_path_horizon_s ? kInf : t;
+}
+
+double KeepClear::travel_s(double s, double v0, double v) const noexcept {
+  v = std::max(v, v0);
+  if (!(v > 1e-3)) return std::numeric_limits<double>::infinity();
+  const double a = o_.accel_mps2;
+  const double s_acc = (v * v - v0 * v0) / (2.0 * a);
+  if (s <= s_acc) return (-v0 + std::sqrt(v0 * v0 + 2.0 * a * std::max(0.0, s))) / a;
+  return (v - v0) / a + (s - s_acc) / v;
+}
+
+bool KeepClear::way_out_free(const ClearanceMap& c, const Pose2D& robot, double dir, double s,
+                             const MoverPath& p) const noexcept {
+  const double hx = dir * std::cos(robot.yaw_rad);
+  const double hy = dir * std::sin(robot.yaw_rad);
+  const double step = std::max(0.01, o_.gradient_step_m);
+  const double d = std::min(s, o_.leave_check_max_m);
+  if (!(d >= 0.0)) return false;
+  const int n = static_cast<int>(std::ceil(d / step));
+  for (int k = 1; k <= n; ++k) {
+    const double t = std::min(static_cast<double>(k) * step, d);
+    const double px = robot.x_m + t * hx;
+    const double py = robot.y_m + t * hy;
+    const double cl = c.clearance_m(px, py);
+    if (cl - o_.robot_radius_m > o_.stop_path_gap_m) continue;
+    // The nearest obstacle there is the mover itself (its marks on the costmap): the way out
+    // leads away from it, the strip's geometry says how far.
+    const double dm = std::hypot(px - p.mover.x_m, py - p.mover.y_m) - p.mover_radius_m;
+    if (dm <= cl + 0.15) continue;
+    return false;
+  }
+  return true;
+}
+
+bool KeepClear::mover_paths(double now_s, const Pose2D& robot, const VelocityCommand& req,
+                            const VelocityCommand& cur, const ClearanceMap& c,
+                            std::span<const TrackedObstacle> movers, VelocityCommand& leave,
+                            double& cap, std::uint32_t& id, bool& driving_out,
+                            double& cross_s_in) const noexcept {
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  driving_out = false;
+  cross_s_in = kInf;
+  constexpr double kMinLateral = 0.05;  // |sin| below this: driving straight never leaves
+  cap = kInf;
+  id = 0;
+  leave = {};
+  bool leaving = false;
+  double best_t = kInf;
+  const double hx = std::cos(robot.yaw_rad);
+  const double hy = std::sin(robot.yaw_rad);
+  const double v_now = cur.linear_mps;
+  const double tm = o_.mover_time_margin_s;
+  const double dir_r = req.linear_mps >= 0.0 ? 1.0 : -1.0;
+  const double v_req = std::fabs(req.linear_mps);
+  for (const TrackedObstacle& m : movers) {
+    MoverPath p;
+    if (!mover_path(now_s, robot, m, p)) continue;
+    const double l = hx * p.n.x_m + hy * p.n.y_m;   // heading across the line
+    const double cl = hx * p.u.x_m + hy * p.u.y_m;  // heading along it
+    const bool inside = std::fabs(p.lat_m) < p.half_m && p.along_m >= -p.half_m;
+    // Driving `dir` at up to `v` out of (or across) the strip from lateral offset `lat0`
+    // to the far edge `s_out` ahead: whether it is done tm before the mover arrives.
+    auto in_time = [&](double dir, double v, double s_out, double along_a) {
+      const double along_b = p.along_m + dir * cl * s_out;
+      const double t_arr = arrival_s(p, std::max(-p.half_m, std::min(along_a, along_b)));
+      if (!(t_arr < kInf)) return true;
+      const double v0 = dir * v_now;
+      const double t_brake = v0 < 0.0 ? -v0 / o_.brake_decel_mps2 : 0.0;
+      return t_brake + travel_s(s_out, std::max(0.0, v0), v) + tm < t_arr;
+    };
+    if (inside) {
+      const double t_here = arrival_s(p, p.along_m);
+      if (!(t_here < kInf)) continue;
+      if (v_req > 1e-3 && std::fabs(l) >= kMinLateral) {
+        const double side = dir_r * l > 0.0 ? 1.0 : -1.0;
+        const double s_out = (p.half_m - side * p.lat_m) / std::fabs(l);
+        if (in_time(dir_r, v_req, s_out, p.along_m)) {
+          driving_out = true;
+          if (id == 0) id = p.id;
+          continue;  // the band drives out of it in time
+        }
+      }
+      if (t_here >= best_t) continue;
+      // Forwards or in reverse, whichever leaves with more time to spare through free space.
+      double best_score = -kInf;
+      bool found = false;
+      for (const double dir : {1.0, -1.0}) {
+        const double v = dir > 0.0 ? o_.leave_speed_mps : o_.leave_reverse_speed_mps;
+        double side = 0.0;
+        double s_out = 0.0;
+        if (std::fabs(l) >= kMinLateral) {
+          side = dir * l > 0.0 ? 1.0 : -1.0;
+          s_out = (p.half_m - side * p.lat_m) / std::fabs(l);
+        } else {
+          side = p.lat_m >= 0.0 ? 1.0 : -1.0;  // the nearer edge, turning on the way
+          s_out = (p.half_m - std::fabs(p.lat_m)) / kMinLateral;
+        }
+        if (!way_out_free(c, robot, dir, std::min(s_out, o_.leave_check_max_m) + normal_stop_m(v),
+                          p)) {
+          continue;
+        }
+        const double along_b = p.along_m + dir * cl * s_out;
+        const double t_arr = arrival_s(p, std::max(-p.half_m, std::min(p.along_m, along_b)));
+        const double v0 = dir * v_now;
+        const double t_need = (v0 < 0.0 ? -v0 / o_.brake_decel_mps2 : 0.0) +
+                              travel_s(s_out, std::max(0.0, v0), v);
+        const double score = (t_arr < kInf ? t_arr : 1e6) - t_need;
+        if (score <= best_score) continue;
+        best_score = score;
+        found = true;
+        double w = 0.0;
+        if (std::fabs(l) < 0.7 && std::fabs(cl) > 1e-6) {
+          // d(dir·l)/dt = dir·cl·w: turn so that the heading crosses the line faster.
+          w = side * dir * (cl > 0.0 ? 1.0 : -1.0) * o_.leave_turn_rate_radps;
+        }
+        leave = {dir * v, w};
+      }
+      if (found) {
+        leaving = true;
+        best_t = t_here;
+        id = p.id;
+      }
+      continue;
+    }
+    // Outside: does the requested motion enter the strip, and cross it in time?
+    if (!(v_req > 1e-3) || std::fabs(l) < kMinLateral || dir_r < 0.0) continue;
+    if (!(std::fabs(p.lat_m) >= p.half_m) || dir_r * l * p.lat_m >= 0.0) continue;
+    const double s_in = (std::fabs(p.lat_m) - p.half_m) / std::fabs(l);
+    const double s_out = (std::fabs(p.lat_m) + p.half_m) / std::fabs(l);
+    const double along_in = p.along_m + dir_r * cl * s_in;
+    if (in_time(dir_r, v_req, s_out, along_in)) {
+      cross_s_in = std::min(cross_s_in, s_in);
+      continue;
+    }
+    const double c_in = stopping_speed(s_in - o_.leave_standoff_m);
+    // Too late to stop short of it: drive in; inside, it crosses or leaves in time.
+    if (c_in < std::max(0.0, v_now) - o_.commit_margin_mps) continue;
+    if (c_in < cap) {
+      cap = c_in;
+      if (!leaving) id = p.id;
+    }
+  }
+  return leaving;
+}
+
 void KeepClear::reset() noexcept {
   head_ = 0;
   count_ = 0;
@@ -402,6 +588,9 @@ KeepClearOutput KeepClear::step_filter(double now_s, const Pose2D& robot,
     crossing = path_mode_ == PathMode::kCrossing;
     if (path_mode_ == PathMode::kStopping) out.path_speed_cap_mps = cap;
   }
+  // The clearance watch's part, for a mover's path that overrides the mover's decision.
+  const double watch_cap = out.path_speed_cap_mps;
+  const double watch_conflict = out.conflict_distance_m;
   if (o_.watch_movers) {
     double d = 0.0;
     bool clears = false;
@@ -430,6 +619,39 @@ KeepClearOutput KeepClear::step_filter(double now_s, const Pose2D& robot,
       out.path_speed_cap_mps = std::numeric_limits<double>::infinity();
       crossing = true;
     }
+  }
+  if (o_.leave_mover_paths && !movers.empty()) {
+    VelocityCommand leave;
+    double cap = std::numeric_limits<double>::infinity();
+    std::uint32_t pid = 0;
+    bool driving_out = false;
+    double cross_s_in = std::numeric_limits<double>::infinity();
+    const bool leaving =
+        mover_paths(now_s, robot, req, cur, c, movers, leave, cap, pid, driving_out, cross_s_in);
+    out.path_mover_id = pid;
+    if (leaving) {
+      // Standing in a mover's way: out of it sideways, within the base's limits.
+      out.state = KeepClearState::kLeavingPath;
+      const bool slowing = std::fabs(leave.linear_mps) < std::fabs(cur.linear_mps) ||
+                           leave.linear_mps * cur.linear_mps < 0.0;
+      const double dv = (slowing ? o_.brake_decel_mps2 : o_.accel_mps2) * dt_s;
+      out.cmd.linear_mps =
+          std::clamp(leave.linear_mps, cur.linear_mps - dv, cur.linear_mps + dv);
+      out.cmd.angular_radps = leave.angular_radps;
+      out.path_speed_cap_mps = std::numeric_limits<double>::infinity();
+      want_stop = stops_or_reverses(leave.linear_mps, cur.linear_mps);
+      return out;
+    }
+    // Driving out of a mover's path in time, or crossing it in time where the mover's stop
+    // would be inside it: the path's decision holds (stopping there is standing in its way).
+    const bool stop_inside = mover_mode_ == PathMode::kStopping &&
+                             mover_conflict_m_ - mover_travel_m_ - o_.standoff_m > cross_s_in;
+    if (driving_out || stop_inside) {
+      out.path_speed_cap_mps = watch_cap;
+      out.conflict_distance_m = watch_conflict;
+      crossing = true;
+    }
+    out.path_speed_cap_mps = std::min(out.path_speed_cap_mps, cap);
   }
 
   // Escape direction: the clearance gradient (towards more free space).
@@ -565,6 +787,8 @@ const char* to_string(KeepClearState s) noexcept {
       return "escaping";
     case KeepClearState::kCrossing:
       return "crossing";
+    case KeepClearState::kLeavingPath:
+      return "leaving_path";
   }
   return "unknown";
 }

@@ -42,6 +42,18 @@
 //     (standing in the mover's way is worse); otherwise it is capped to stop standoff_m short
 //     of the stretch (stopping_speed()). The decision holds until no conflict has been seen
 //     for hold_s. A mover's decision overrides the clearance watch's.
+//   - a tracked mover's path is also the line it walks on, farther than the conflict check's
+//     horizon: the strip of half-width robot_radius_m + its radius + mover_path_margin_m ahead
+//     of it, as far as it walks in mover_path_horizon_s. The robot never stands, waits or
+//     turns in place in it: inside it (and not driving out of it mover_time_margin_s before
+//     the mover arrives) it leaves the strip sideways by the quicker of forwards (at up to
+//     leave_speed_mps) and in reverse (leave_reverse_speed_mps), through free space, turning
+//     towards the strip's normal on the way (leave_turn_rate_radps) when it heads along the
+//     line; outside it, it does not drive into the strip unless it crosses it that early —
+//     it is capped to stop leave_standoff_m short of its edge. The strip spans the line on
+//     both sides of the mover's way (a person turning round at the end of its walk comes
+//     back along it), but only ahead of the mover, where the constant-velocity prediction
+//     can reach the robot.
 // Memory is fixed arrays; step() is real-time safe.
 
 #include <array>
@@ -115,6 +127,16 @@ struct KeepClearOptions {
   double mover_margin_m = 0.1;       ///< clearance kept between the footprint and the mover
   double mover_horizon_s = 2.0;      ///< movers are predicted this far ahead
   double mover_time_margin_s = 0.6;  ///< time kept between the robot's and the mover's passage
+  // A mover's path, the line it walks (see the file comment).
+  bool leave_mover_paths = true;
+  double mover_path_horizon_s = 6.0;      ///< the strip reaches this far ahead in time
+  double mover_path_margin_m = 0.15;      ///< half-width beyond contact
+  double leave_speed_mps = 0.6;           ///< forwards out of the strip at up to this
+  double leave_reverse_speed_mps = 0.28;  ///< in reverse (limits.max_reverse_speed_mps)
+  double leave_turn_rate_radps = 0.8;     ///< turning towards the strip's normal on the way
+  double leave_standoff_m = 0.05;         ///< stops this short of the strip's edge
+  /// The way out must be free (stop_path_gap_m) this far, or to the strip's edge plus the stop.
+  double leave_check_max_m = 2.0;
 };
 
 enum class KeepClearState : std::uint8_t {
@@ -123,6 +145,7 @@ enum class KeepClearState : std::uint8_t {
   kBackingOff,  ///< an obstacle approaches and is close: moving away from it
   kEscaping,    ///< held on an obstacle: creeping out of it
   kCrossing,    ///< a conflict ahead seen too late to stop short of it: driving on through
+  kLeavingPath,  ///< standing in a mover's path: driving out of it sideways
 };
 
 struct KeepClearOutput {
@@ -141,6 +164,9 @@ struct KeepClearOutput {
   double mover_conflict_m = 0.0;
   /// The id of the mover in conflict (0: none).
   std::uint32_t mover_id = 0;
+  /// The id of the mover whose path (see the file comment) the robot leaves or is kept out
+  /// of (0: none).
+  std::uint32_t path_mover_id = 0;
   /// The command brakes with an obstacle inside the normal stopping distance (see
   /// KeepClearOptions::brake_decel_mps2): brake at the base's limit, unramped.
   bool emergency_brake = false;
@@ -217,6 +243,40 @@ class KeepClear {
                       const VelocityCommand& current, std::span<const Bubble> path_ahead,
                       std::span<const TrackedObstacle> movers, double& conflict_m, bool& clears,
                       std::uint32_t& id) const noexcept;
+
+  /// A mover's path (the strip of the file comment) in the robot's terms.
+  struct MoverPath {
+    std::uint32_t id = 0;
+    Point2D u;             // the mover's walking direction (unit)
+    Point2D n;             // its left normal
+    double speed_mps = 0;  // the mover's speed
+    double along_m = 0;    // robot's centre ahead of the mover's, along u
+    double lat_m = 0;      // ... left of its line, along n
+    double half_m = 0;     // the strip's half-width
+    Point2D mover;         // the mover's centre now
+    double mover_radius_m = 0;
+  };
+  /// `m` in the robot's terms, for the robot at `robot`; false when it does not move.
+  bool mover_path(double now_s, const Pose2D& robot, const TrackedObstacle& m,
+                  MoverPath& p) const noexcept;
+  /// When the mover reaches a robot whose centre is `along_m` ahead of it (inf: never within
+  /// mover_path_horizon_s; 0: there already).
+  double arrival_s(const MoverPath& p, double along_m) const noexcept;
+  /// Time to drive `s_m` from `v0_mps` (>= 0) accelerating at accel_mps2 up to `v_mps`.
+  double travel_s(double s_m, double v0_mps, double v_mps) const noexcept;
+  /// Whether driving `dir` (±1) out `s_m` along the heading stays free of static obstacles
+  /// (the mover itself, nearest to a point, does not count).
+  bool way_out_free(const ClearanceMap& c, const Pose2D& robot, double dir, double s_m,
+                    const MoverPath& p) const noexcept;
+  /// The movers' paths: the leave command when the robot stands in one (true), else the
+  /// forward speed cap that keeps it out of them (`cap_mps`, inf: none); `driving_out`: in
+  /// one, the requested motion leaves it in time; `cross_s_in_m`: the nearest strip ahead the
+  /// requested motion crosses in time (inf: none).
+  bool mover_paths(double now_s, const Pose2D& robot, const VelocityCommand& requested,
+                   const VelocityCommand& current, const ClearanceMap& c,
+                   std::span<const TrackedObstacle> movers, VelocityCommand& leave,
+                   double& cap_mps, std::uint32_t& id, bool& driving_out,
+                   double& cross_s_in_m) const noexcept;
 
   KeepClearOptions o_;
   std::array<ProbeSet, kProbeHistory> probes_{};

@@ -246,6 +246,19 @@ BENCHMARK_CAPTURE(BM_TaskSeeds, task5_person, std::string("task5_person"))
     ->Iterations(1)
     ->Unit(benchmark::kSecond);
 
+// Task 5 from other starts (config/tasks/people/): the person met at other points of its walk.
+#define INCLINE_PEOPLE_TASK(v)                                                           \
+  BENCHMARK_CAPTURE(BM_TaskSeeds, people_##v, std::string("people/task5_" #v))          \
+      ->Iterations(1)                                                                    \
+      ->Unit(benchmark::kSecond)
+INCLINE_PEOPLE_TASK(se7);
+INCLINE_PEOPLE_TASK(se85);
+INCLINE_PEOPLE_TASK(se10);
+INCLINE_PEOPLE_TASK(e36);
+INCLINE_PEOPLE_TASK(e44);
+INCLINE_PEOPLE_TASK(w12);
+INCLINE_PEOPLE_TASK(line65);
+
 }  // namespace
 
 BENCHMARK_MAIN();
