@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <cstdio>
+#include <cstdlib>
 
 namespace incline::core {
 
@@ -81,6 +83,10 @@ Expected<void> KeepClear::init(const KeepClearOptions& o) {
         !(std::isfinite(o.standoff_m) && o.standoff_m >= 0.0)) {
       return Error{"keep_clear: mover_margin_m, mover_time_margin_s and standoff_m must be >= 0"};
     }
+  }
+  if (!(std::isfinite(o.mover_memory_s) && o.mover_memory_s >= 0.0) ||
+      !(std::isfinite(o.mover_reacquire_m) && o.mover_reacquire_m >= 0.0)) {
+    return Error{"keep_clear: mover_memory_s and mover_reacquire_m must be >= 0"};
   }
   if (o.leave_mover_paths) {
     if (!pos(o.mover_path_horizon_s) || !pos(o.leave_speed_mps) ||
@@ -333,6 +339,13 @@ double KeepClear::arrival_s(const MoverPath& p, double along) const noexcept {
   return t > o_.mover_path_horizon_s ? kInf : t;
 }
 
+double KeepClear::crossing_arrival_s(const MoverPath& p, double along_a,
+                                     double along_b) const noexcept {
+  // Behind the mover all the way: it walks away. Else from where it is nearest ahead.
+  if (std::max(along_a, along_b) < -p.half_m) return std::numeric_limits<double>::infinity();
+  return arrival_s(p, std::max(-p.half_m, std::min(along_a, along_b)));
+}
+
 double KeepClear::travel_s(double s, double v0, double v) const noexcept {
   v = std::max(v, v0);
   if (!(v > 1e-3)) return std::numeric_limits<double>::infinity();
@@ -387,6 +400,7 @@ bool KeepClear::mover_paths(double now_s, const Pose2D& robot, const VelocityCom
   const double v_req = std::fabs(req.linear_mps);
   for (const TrackedObstacle& m : movers) {
     MoverPath p;
+    if (std::getenv("KC_DEBUG")) std::fprintf(stderr, "%.2f mover id=%u moving=%d p=%.2f,%.2f v=%.2f,%.2f\n", now_s, m.id, m.moving, m.position.x_m, m.position.y_m, m.velocity.x_m, m.velocity.y_m);
     if (!mover_path(now_s, robot, m, p)) continue;
     const double l = hx * p.n.x_m + hy * p.n.y_m;   // heading across the line
     const double cl = hx * p.u.x_m + hy * p.u.y_m;  // heading along it
@@ -395,7 +409,7 @@ bool KeepClear::mover_paths(double now_s, const Pose2D& robot, const VelocityCom
     // to the far edge `s_out` ahead: whether it is done tm before the mover arrives.
     auto in_time = [&](double dir, double v, double s_out, double along_a) {
       const double along_b = p.along_m + dir * cl * s_out;
-      const double t_arr = arrival_s(p, std::max(-p.half_m, std::min(along_a, along_b)));
+      const double t_arr = crossing_arrival_s(p, along_a, along_b);
       if (!(t_arr < kInf)) return true;
       const double v0 = dir * v_now;
       const double t_brake = v0 < 0.0 ? -v0 / o_.brake_decel_mps2 : 0.0;
@@ -433,7 +447,7 @@ bool KeepClear::mover_paths(double now_s, const Pose2D& robot, const VelocityCom
           continue;
         }
         const double along_b = p.along_m + dir * cl * s_out;
-        const double t_arr = arrival_s(p, std::max(-p.half_m, std::min(p.along_m, along_b)));
+        const double t_arr = crossing_arrival_s(p, p.along_m, along_b);
         const double v0 = dir * v_now;
         const double t_need = (v0 < 0.0 ? -v0 / o_.brake_decel_mps2 : 0.0) +
                               travel_s(s_out, std::max(0.0, v0), v);
@@ -448,6 +462,7 @@ bool KeepClear::mover_paths(double now_s, const Pose2D& robot, const VelocityCom
         }
         leave = {dir * v, w};
       }
+      if (std::getenv("KC_DEBUG")) std::fprintf(stderr, "%.2f inside id=%u lat=%.2f along=%.2f t=%.2f found=%d leave=%.2f,%.2f\n", now_s, p.id, p.lat_m, p.along_m, t_here, found, leave.linear_mps, leave.angular_radps);
       if (found) {
         leaving = true;
         best_t = t_here;
@@ -465,15 +480,74 @@ bool KeepClear::mover_paths(double now_s, const Pose2D& robot, const VelocityCom
       cross_s_in = std::min(cross_s_in, s_in);
       continue;
     }
-    const double c_in = stopping_speed(s_in - o_.leave_standoff_m);
-    // Too late to stop short of it: drive in; inside, it crosses or leaves in time.
-    if (c_in < std::max(0.0, v_now) - o_.commit_margin_mps) continue;
+    double c_in = stopping_speed(s_in - o_.leave_standoff_m);
+    // Too late to stop short of it: drive on if that crosses it before the mover arrives
+    // (without the margin), else stop as short as the brakes allow (and leave it from there).
+    if (c_in < std::max(0.0, v_now) - o_.commit_margin_mps) {
+      const double along_out = p.along_m + dir_r * cl * s_out;
+      const double t_arr = crossing_arrival_s(p, along_in, along_out);
+      const double v_go = std::max({v_now, v_req, o_.leave_speed_mps});
+      if (travel_s(s_out, std::max(0.0, v_now), v_go) < t_arr) continue;
+      c_in = 0.0;
+    }
+    if (std::getenv("KC_DEBUG")) std::fprintf(stderr, "%.2f gate id=%u lat=%.2f along=%.2f s_in=%.2f cap=%.2f v=%.2f\n", now_s, p.id, p.lat_m, p.along_m, s_in, c_in, v_now);
     if (c_in < cap) {
       cap = c_in;
       if (!leaving) id = p.id;
     }
   }
   return leaving;
+}
+
+std::span<const TrackedObstacle> KeepClear::watched_movers(
+    double now_s, std::span<const TrackedObstacle> movers,
+    std::span<const TrackedObstacle> tracks) noexcept {
+  std::size_t n = 0;
+  for (const TrackedObstacle& m : movers) {
+    if (n == kMaxMovers) break;
+    merged_[n++] = m;
+  }
+  const std::size_t live = n;
+  // Lost movers, moved on at their last velocity while they are remembered.
+  for (std::size_t i = 0; i < memory_count_ && n < kMaxMovers; ++i) {
+    const TrackedObstacle& r = memory_[i];
+    const double dt = now_s - r.last_seen_s;
+    if (!(dt >= 0.0 && dt <= o_.mover_memory_s)) continue;
+    const Point2D p{r.position.x_m + r.velocity.x_m * dt, r.position.y_m + r.velocity.y_m * dt};
+    bool found = false;
+    for (std::size_t k = 0; k < live && !found; ++k) {
+      const TrackedObstacle& m = merged_[k];
+      found = m.id == r.id ||
+              std::hypot(m.position.x_m - p.x_m, m.position.y_m - p.y_m) < o_.mover_reacquire_m;
+    }
+    for (const TrackedObstacle& t : tracks) {
+      if (found) break;
+      found = t.id == r.id ||
+              std::hypot(t.position.x_m - p.x_m, t.position.y_m - p.y_m) < o_.mover_reacquire_m ||
+              std::hypot(t.position.x_m - r.position.x_m, t.position.y_m - r.position.y_m) <
+                  o_.mover_reacquire_m;
+    }
+    if (found) continue;
+    TrackedObstacle g = r;
+    g.position = p;
+    g.last_seen_s = now_s;
+    merged_[n++] = g;
+  }
+  // The memory: the live movers as seen, then the lost ones kept above (as last seen).
+  std::array<TrackedObstacle, kMaxMovers> next{};
+  std::size_t m = 0;
+  for (std::size_t k = 0; k < live; ++k) next[m++] = merged_[k];
+  for (std::size_t i = 0; i < memory_count_ && m < kMaxMovers; ++i) {
+    for (std::size_t k = live; k < n; ++k) {
+      if (merged_[k].id == memory_[i].id) {
+        next[m++] = memory_[i];
+        break;
+      }
+    }
+  }
+  memory_ = next;
+  memory_count_ = m;
+  return {merged_.data(), n};
 }
 
 void KeepClear::reset() noexcept {
@@ -490,6 +564,7 @@ void KeepClear::reset() noexcept {
   last_mover_conflict_s_ = 0.0;
   mover_conflict_m_ = 0.0;
   mover_travel_m_ = 0.0;
+  memory_count_ = 0;
 }
 
 namespace {
@@ -532,9 +607,11 @@ bool KeepClear::stop_path_free(const ClearanceMap& c, const Pose2D& robot, doubl
 KeepClearOutput KeepClear::step(double now_s, const Pose2D& robot, const VelocityCommand& req,
                                 const VelocityCommand& cur, const ClearanceMap& c, double dt_s,
                                 std::span<const Bubble> path_ahead,
-                                std::span<const TrackedObstacle> movers) noexcept {
+                                std::span<const TrackedObstacle> movers,
+                                std::span<const TrackedObstacle> tracks) noexcept {
   bool want_stop = false;
-  KeepClearOutput out = step_filter(now_s, robot, req, cur, c, dt_s, path_ahead, movers, want_stop);
+  KeepClearOutput out =
+      step_filter(now_s, robot, req, cur, c, dt_s, path_ahead, movers, tracks, want_stop);
   out.emergency_brake = o_.enabled && emergency_brake(out.gap_m, cur, out.cmd);
   // A stop (asked for, the yield's hold, or a back-off the other way) inside the stopping
   // distance: zero at once, so the base brakes at its own limit from this cycle on instead
@@ -548,6 +625,7 @@ KeepClearOutput KeepClear::step_filter(double now_s, const Pose2D& robot,
                                        const ClearanceMap& c, double dt_s,
                                        std::span<const Bubble> path_ahead,
                                        std::span<const TrackedObstacle> movers,
+                                       std::span<const TrackedObstacle> tracks,
                                        bool& want_stop) noexcept {
   want_stop = stops_or_reverses(req.linear_mps, cur.linear_mps);
   KeepClearOutput out;
@@ -565,6 +643,7 @@ KeepClearOutput KeepClear::step_filter(double now_s, const Pose2D& robot,
   const double y = robot.y_m;
   const double gap = c.clearance_m(x, y) - o_.robot_radius_m;
   out.gap_m = gap;
+  if (o_.watch_movers || o_.leave_mover_paths) movers = watched_movers(now_s, movers, tracks);
   bool crossing = false;
   if (o_.watch_path) {
     const double cap = watch_path(now_s, robot, req, c, path_ahead, out.conflict_distance_m,

@@ -137,6 +137,12 @@ struct KeepClearOptions {
   double leave_standoff_m = 0.05;         ///< stops this short of the strip's edge
   /// The way out must be free (stop_path_gap_m) this far, or to the strip's edge plus the stop.
   double leave_check_max_m = 2.0;
+  /// A mover the tracker loses (hidden behind a table's legs, another person) is still
+  /// watched this long, moved on at its last velocity (0: not at all) — its track gone, not
+  /// merely slowed below a mover's speed (a person turning round keeps its track) ...
+  double mover_memory_s = 2.0;
+  /// ... until a track comes up within this of where it is predicted or was last seen.
+  double mover_reacquire_m = 0.5;
 };
 
 enum class KeepClearState : std::uint8_t {
@@ -182,11 +188,13 @@ class KeepClear {
   /// One cycle: `requested` is what the band (or the navigator) wants, `current` the velocity
   /// now, `now_s` a monotonic time, `dt_s` the cycle period, `path_ahead` the band from the
   /// robot onwards (empty: the heading is the path), `movers` the tracked moving obstacles
-  /// (ObstacleTracker::movers(), map frame). Real-time safe.
+  /// (ObstacleTracker::movers(), map frame), `tracks` all the live tracks (tracks(): a mover
+  /// that stops being one while its track lives, turning round, is not lost). Real-time safe.
   KeepClearOutput step(double now_s, const Pose2D& robot, const VelocityCommand& requested,
                        const VelocityCommand& current, const ClearanceMap& clearance, double dt_s,
                        std::span<const Bubble> path_ahead = {},
-                       std::span<const TrackedObstacle> movers = {}) noexcept;
+                       std::span<const TrackedObstacle> movers = {},
+                       std::span<const TrackedObstacle> tracks = {}) noexcept;
 
   /// Whether braking from `current` to `command` with `gap_m` of free space left is an
   /// emergency (see KeepClearOptions::brake_decel_mps2). Real-time safe.
@@ -234,7 +242,8 @@ class KeepClear {
   KeepClearOutput step_filter(double now_s, const Pose2D& robot, const VelocityCommand& requested,
                               const VelocityCommand& current, const ClearanceMap& clearance,
                               double dt_s, std::span<const Bubble> path_ahead,
-                              std::span<const TrackedObstacle> movers, bool& want_stop) noexcept;
+                              std::span<const TrackedObstacle> movers,
+                              std::span<const TrackedObstacle> tracks, bool& want_stop) noexcept;
   void apply_path_cap(KeepClearOutput& out, const VelocityCommand& current,
                       double dt_s) const noexcept;
   /// The nearest mover conflict on the path ahead: whether there is one, its distance along
@@ -262,6 +271,8 @@ class KeepClear {
   /// When the mover reaches a robot whose centre is `along_m` ahead of it (inf: never within
   /// mover_path_horizon_s; 0: there already).
   double arrival_s(const MoverPath& p, double along_m) const noexcept;
+  /// When the mover reaches a robot driving from `along_a_m` to `along_b_m` ahead of it.
+  double crossing_arrival_s(const MoverPath& p, double along_a_m, double along_b_m) const noexcept;
   /// Time to drive `s_m` from `v0_mps` (>= 0) accelerating at accel_mps2 up to `v_mps`.
   double travel_s(double s_m, double v0_mps, double v_mps) const noexcept;
   /// Whether driving `dir` (±1) out `s_m` along the heading stays free of static obstacles
@@ -278,7 +289,17 @@ class KeepClear {
                    double& cap_mps, std::uint32_t& id, bool& driving_out,
                    double& cross_s_in_m) const noexcept;
 
+  /// The movers watched this cycle: `movers` and the remembered ones it lost (moved on to
+  /// `now_s`), in merged_; the memory updated. Returns merged_'s span.
+  std::span<const TrackedObstacle> watched_movers(double now_s,
+                                                  std::span<const TrackedObstacle> movers,
+                                                  std::span<const TrackedObstacle> tracks) noexcept;
+
   KeepClearOptions o_;
+  static constexpr std::size_t kMaxMovers = ObstacleTracker::kMaxTracks;
+  std::array<TrackedObstacle, kMaxMovers> memory_{};  // as last seen
+  std::size_t memory_count_ = 0;
+  std::array<TrackedObstacle, kMaxMovers> merged_{};
   std::array<ProbeSet, kProbeHistory> probes_{};
   enum class PathMode : std::uint8_t { kNone, kStopping, kCrossing };
   PathMode path_mode_ = PathMode::kNone;

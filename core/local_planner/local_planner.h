@@ -85,7 +85,8 @@ class LocalPlanner {
                              double dt_s) noexcept {
     return keep_clear_.step(now_s, robot, requested, current, clearance, dt_s,
                             has_plan_ ? band_.bubbles() : std::span<const Bubble>{},
-                            std::span<const TrackedObstacle>(movers_.data(), mover_count_));
+                            std::span<const TrackedObstacle>(movers_.data(), mover_count_),
+                            tracker_.tracks());
   }
   /// A new laser scan for the mover tracker, from a laser at `laser_in_map` at `t_s` (the
   /// clock of keep_clear()'s now_s). Real-time safe.
