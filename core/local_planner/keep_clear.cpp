@@ -3,8 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <cstdio>
-#include <cstdlib>
 
 namespace incline::core {
 
@@ -99,7 +97,8 @@ Expected<void> KeepClear::init(const KeepClearOptions& o) {
     if (!(std::isfinite(o.mover_path_margin_m) && o.mover_path_margin_m >= 0.0) ||
         !(std::isfinite(o.leave_standoff_m) && o.leave_standoff_m >= 0.0) ||
         !(std::isfinite(o.mover_time_margin_s) && o.mover_time_margin_s >= 0.0) ||
-        !pos(o.stop_decel_mps2) || !(std::isfinite(o.commit_margin_mps) && o.commit_margin_mps >= 0.0)) {
+        !pos(o.stop_decel_mps2) ||
+        !(std::isfinite(o.commit_margin_mps) && o.commit_margin_mps >= 0.0)) {
       return Error{
           "keep_clear: mover_path_margin_m, leave_standoff_m, mover_time_margin_s and "
           "commit_margin_mps must be >= 0, stop_decel_mps2 > 0"};
@@ -381,8 +380,8 @@ bool KeepClear::way_out_free(const ClearanceMap& c, const Pose2D& robot, double 
 bool KeepClear::mover_paths(double now_s, const Pose2D& robot, const VelocityCommand& req,
                             const VelocityCommand& cur, const ClearanceMap& c,
                             std::span<const TrackedObstacle> movers, VelocityCommand& leave,
-                            double& cap, std::uint32_t& id, bool& driving_out,
-                            double& cross_s_in) const noexcept {
+                            double& cap, std::uint32_t& id, bool& driving_out, double& cross_s_in,
+                            double prev_dir) const noexcept {
   constexpr double kInf = std::numeric_limits<double>::infinity();
   driving_out = false;
   cross_s_in = kInf;
@@ -400,7 +399,6 @@ bool KeepClear::mover_paths(double now_s, const Pose2D& robot, const VelocityCom
   const double v_req = std::fabs(req.linear_mps);
   for (const TrackedObstacle& m : movers) {
     MoverPath p;
-    if (std::getenv("KC_DEBUG")) std::fprintf(stderr, "%.2f mover id=%u moving=%d p=%.2f,%.2f v=%.2f,%.2f\n", now_s, m.id, m.moving, m.position.x_m, m.position.y_m, m.velocity.x_m, m.velocity.y_m);
     if (!mover_path(now_s, robot, m, p)) continue;
     const double l = hx * p.n.x_m + hy * p.n.y_m;   // heading across the line
     const double cl = hx * p.u.x_m + hy * p.u.y_m;  // heading along it
@@ -449,9 +447,12 @@ bool KeepClear::mover_paths(double now_s, const Pose2D& robot, const VelocityCom
         const double along_b = p.along_m + dir * cl * s_out;
         const double t_arr = crossing_arrival_s(p, p.along_m, along_b);
         const double v0 = dir * v_now;
-        const double t_need = (v0 < 0.0 ? -v0 / o_.brake_decel_mps2 : 0.0) +
-                              travel_s(s_out, std::max(0.0, v0), v);
-        const double score = (t_arr < kInf ? t_arr : 1e6) - t_need;
+        const double t_need =
+            (v0 < 0.0 ? -v0 / o_.brake_decel_mps2 : 0.0) + travel_s(s_out, std::max(0.0, v0), v);
+        // The way chosen last cycle keeps its lead unless the other is clearly better
+        // (switching ways costs a brake and a start).
+        const double keep = dir == prev_dir ? o_.leave_switch_s : 0.0;
+        const double score = (t_arr < kInf ? t_arr : 1e6) - t_need + keep;
         if (score <= best_score) continue;
         best_score = score;
         found = true;
@@ -462,7 +463,6 @@ bool KeepClear::mover_paths(double now_s, const Pose2D& robot, const VelocityCom
         }
         leave = {dir * v, w};
       }
-      if (std::getenv("KC_DEBUG")) std::fprintf(stderr, "%.2f inside id=%u lat=%.2f along=%.2f t=%.2f found=%d leave=%.2f,%.2f\n", now_s, p.id, p.lat_m, p.along_m, t_here, found, leave.linear_mps, leave.angular_radps);
       if (found) {
         leaving = true;
         best_t = t_here;
@@ -490,7 +490,6 @@ bool KeepClear::mover_paths(double now_s, const Pose2D& robot, const VelocityCom
       if (travel_s(s_out, std::max(0.0, v_now), v_go) < t_arr) continue;
       c_in = 0.0;
     }
-    if (std::getenv("KC_DEBUG")) std::fprintf(stderr, "%.2f gate id=%u lat=%.2f along=%.2f s_in=%.2f cap=%.2f v=%.2f\n", now_s, p.id, p.lat_m, p.along_m, s_in, c_in, v_now);
     if (c_in < cap) {
       cap = c_in;
       if (!leaving) id = p.id;
@@ -514,20 +513,37 @@ std::span<const TrackedObstacle> KeepClear::watched_movers(
     const double dt = now_s - r.last_seen_s;
     if (!(dt >= 0.0 && dt <= o_.mover_memory_s)) continue;
     const Point2D p{r.position.x_m + r.velocity.x_m * dt, r.position.y_m + r.velocity.y_m * dt};
-    bool found = false;
-    for (std::size_t k = 0; k < live && !found; ++k) {
-      const TrackedObstacle& m = merged_[k];
-      found = m.id == r.id ||
-              std::hypot(m.position.x_m - p.x_m, m.position.y_m - p.y_m) < o_.mover_reacquire_m;
-    }
+    // Found again: a live track where it was last seen or is predicted (its own, or a new
+    // one after the tracker lost it). A moving one is among `movers` already; one that does
+    // not move (a person turning round at the end of its walk, or stopping) may walk on
+    // either way along its line: watched both ways at once, from where the track is.
+    const TrackedObstacle* again = nullptr;
     for (const TrackedObstacle& t : tracks) {
-      if (found) break;
-      found = t.id == r.id ||
-              std::hypot(t.position.x_m - p.x_m, t.position.y_m - p.y_m) < o_.mover_reacquire_m ||
-              std::hypot(t.position.x_m - r.position.x_m, t.position.y_m - r.position.y_m) <
-                  o_.mover_reacquire_m;
+      const bool near =
+          t.id == r.id ||
+          std::hypot(t.position.x_m - p.x_m, t.position.y_m - p.y_m) < o_.mover_reacquire_m ||
+          std::hypot(t.position.x_m - r.position.x_m, t.position.y_m - r.position.y_m) <
+              o_.mover_reacquire_m;
+      if (near && (again == nullptr || t.moving)) again = &t;
     }
-    if (found) continue;
+    for (std::size_t k = 0; k < live && again == nullptr; ++k) {
+      const TrackedObstacle& m = merged_[k];
+      if (std::hypot(m.position.x_m - p.x_m, m.position.y_m - p.y_m) < o_.mover_reacquire_m) {
+        again = &m;
+      }
+    }
+    if (again != nullptr && again->moving) continue;
+    if (again != nullptr) {
+      for (const double sgn : {1.0, -1.0}) {
+        if (n == kMaxMovers) break;
+        TrackedObstacle g = r;
+        g.position = again->position;
+        g.velocity = {sgn * r.velocity.x_m, sgn * r.velocity.y_m};
+        g.last_seen_s = now_s;
+        merged_[n++] = g;
+      }
+      continue;
+    }
     TrackedObstacle g = r;
     g.position = p;
     g.last_seen_s = now_s;
@@ -565,6 +581,7 @@ void KeepClear::reset() noexcept {
   mover_conflict_m_ = 0.0;
   mover_travel_m_ = 0.0;
   memory_count_ = 0;
+  leave_dir_ = 0.0;
 }
 
 namespace {
@@ -705,17 +722,17 @@ KeepClearOutput KeepClear::step_filter(double now_s, const Pose2D& robot,
     std::uint32_t pid = 0;
     bool driving_out = false;
     double cross_s_in = std::numeric_limits<double>::infinity();
-    const bool leaving =
-        mover_paths(now_s, robot, req, cur, c, movers, leave, cap, pid, driving_out, cross_s_in);
+    const bool leaving = mover_paths(now_s, robot, req, cur, c, movers, leave, cap, pid,
+                                     driving_out, cross_s_in, leave_dir_);
     out.path_mover_id = pid;
+    leave_dir_ = leaving ? (leave.linear_mps >= 0.0 ? 1.0 : -1.0) : 0.0;
     if (leaving) {
       // Standing in a mover's way: out of it sideways, within the base's limits.
       out.state = KeepClearState::kLeavingPath;
       const bool slowing = std::fabs(leave.linear_mps) < std::fabs(cur.linear_mps) ||
                            leave.linear_mps * cur.linear_mps < 0.0;
       const double dv = (slowing ? o_.brake_decel_mps2 : o_.accel_mps2) * dt_s;
-      out.cmd.linear_mps =
-          std::clamp(leave.linear_mps, cur.linear_mps - dv, cur.linear_mps + dv);
+      out.cmd.linear_mps = std::clamp(leave.linear_mps, cur.linear_mps - dv, cur.linear_mps + dv);
       out.cmd.angular_radps = leave.angular_radps;
       out.path_speed_cap_mps = std::numeric_limits<double>::infinity();
       want_stop = stops_or_reverses(leave.linear_mps, cur.linear_mps);

@@ -135,6 +135,7 @@ struct KeepClearOptions {
   double leave_reverse_speed_mps = 0.28;  ///< in reverse (limits.max_reverse_speed_mps)
   double leave_turn_rate_radps = 0.8;     ///< turning towards the strip's normal on the way
   double leave_standoff_m = 0.05;         ///< stops this short of the strip's edge
+  double leave_switch_s = 0.5;  ///< the other way out must spare this much more time to switch
   /// The way out must be free (stop_path_gap_m) this far, or to the strip's edge plus the stop.
   double leave_check_max_m = 2.0;
   /// A mover the tracker loses (hidden behind a table's legs, another person) is still
@@ -146,11 +147,11 @@ struct KeepClearOptions {
 };
 
 enum class KeepClearState : std::uint8_t {
-  kClear,       ///< nothing approaching: the command passes unchanged
-  kYielding,    ///< an obstacle approaches: no motion towards it
-  kBackingOff,  ///< an obstacle approaches and is close: moving away from it
-  kEscaping,    ///< held on an obstacle: creeping out of it
-  kCrossing,    ///< a conflict ahead seen too late to stop short of it: driving on through
+  kClear,        ///< nothing approaching: the command passes unchanged
+  kYielding,     ///< an obstacle approaches: no motion towards it
+  kBackingOff,   ///< an obstacle approaches and is close: moving away from it
+  kEscaping,     ///< held on an obstacle: creeping out of it
+  kCrossing,     ///< a conflict ahead seen too late to stop short of it: driving on through
   kLeavingPath,  ///< standing in a mover's path: driving out of it sideways
 };
 
@@ -285,9 +286,9 @@ class KeepClear {
   /// requested motion crosses in time (inf: none).
   bool mover_paths(double now_s, const Pose2D& robot, const VelocityCommand& requested,
                    const VelocityCommand& current, const ClearanceMap& c,
-                   std::span<const TrackedObstacle> movers, VelocityCommand& leave,
-                   double& cap_mps, std::uint32_t& id, bool& driving_out,
-                   double& cross_s_in_m) const noexcept;
+                   std::span<const TrackedObstacle> movers, VelocityCommand& leave, double& cap_mps,
+                   std::uint32_t& id, bool& driving_out, double& cross_s_in_m,
+                   double prev_dir) const noexcept;
 
   /// The movers watched this cycle: `movers` and the remembered ones it lost (moved on to
   /// `now_s`), in merged_; the memory updated. Returns merged_'s span.
@@ -299,6 +300,7 @@ class KeepClear {
   static constexpr std::size_t kMaxMovers = ObstacleTracker::kMaxTracks;
   std::array<TrackedObstacle, kMaxMovers> memory_{};  // as last seen
   std::size_t memory_count_ = 0;
+  double leave_dir_ = 0.0;  // the way out chosen last cycle (±1, 0: none)
   std::array<TrackedObstacle, kMaxMovers> merged_{};
   std::array<ProbeSet, kProbeHistory> probes_{};
   enum class PathMode : std::uint8_t { kNone, kStopping, kCrossing };

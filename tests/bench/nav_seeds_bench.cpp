@@ -247,9 +247,9 @@ BENCHMARK_CAPTURE(BM_TaskSeeds, task5_person, std::string("task5_person"))
     ->Unit(benchmark::kSecond);
 
 // Task 5 from other starts (config/tasks/people/): the person met at other points of its walk.
-#define INCLINE_PEOPLE_TASK(v)                                                           \
-  BENCHMARK_CAPTURE(BM_TaskSeeds, people_##v, std::string("people/task5_" #v))          \
-      ->Iterations(1)                                                                    \
+#define INCLINE_PEOPLE_TASK(v)                                                 \
+  BENCHMARK_CAPTURE(BM_TaskSeeds, people_##v, std::string("people/task5_" #v)) \
+      ->Iterations(1)                                                          \
       ->Unit(benchmark::kSecond)
 INCLINE_PEOPLE_TASK(se7);
 INCLINE_PEOPLE_TASK(se85);
