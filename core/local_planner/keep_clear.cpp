@@ -403,15 +403,30 @@ bool KeepClear::mover_paths(double now_s, const Pose2D& robot, const VelocityCom
     const double l = hx * p.n.x_m + hy * p.n.y_m;   // heading across the line
     const double cl = hx * p.u.x_m + hy * p.u.y_m;  // heading along it
     const bool inside = std::fabs(p.lat_m) < p.half_m && p.along_m >= -p.half_m;
-    // Driving `dir` at up to `v` out of (or across) the strip from lateral offset `lat0`
-    // to the far edge `s_out` ahead: whether it is done tm before the mover arrives.
-    auto in_time = [&](double dir, double v, double s_out, double along_a) {
-      const double along_b = p.along_m + dir * cl * s_out;
-      const double t_arr = crossing_arrival_s(p, along_a, along_b);
-      if (!(t_arr < kInf)) return true;
+    // Driving `dir` at up to `v` (from the present speed, braking first if that is the other
+    // way) out of (or across) the strip, `s_out` ahead: whether the footprint stays the
+    // strip's half-width clear of the mover all along — of where it is and where it will be
+    // `margin_s` later (crossing ahead of it with that much time to spare).
+    auto in_time = [&](double dir, double v, double s_out, double margin_s) {
       const double v0 = dir * v_now;
       const double t_brake = v0 < 0.0 ? -v0 / o_.brake_decel_mps2 : 0.0;
-      return t_brake + travel_s(s_out, std::max(0.0, v0), v) + tm < t_arr;
+      const double u0 = std::max(0.0, v0);
+      const double vm = std::max(v, u0);
+      const double t_acc = (vm - u0) / o_.accel_mps2;
+      const double ahead = p.speed_mps * margin_s;
+      constexpr double kStep = 0.05;
+      for (double t = 0.0; t <= o_.mover_path_horizon_s; t += kStep) {
+        const double tau = std::max(0.0, t - t_brake);
+        const double s_t = tau <= t_acc ? u0 * tau + 0.5 * o_.accel_mps2 * tau * tau
+                                        : u0 * t_acc + 0.5 * o_.accel_mps2 * t_acc * t_acc +
+                                              vm * (tau - t_acc);
+        if (s_t >= s_out) return true;  // out of the strip
+        const double along = p.along_m + dir * cl * s_t - p.speed_mps * t;
+        const double lat = p.lat_m + dir * l * s_t;
+        const double da = along - std::clamp(along, 0.0, ahead);
+        if (std::hypot(da, lat) < p.half_m) return false;
+      }
+      return true;
     };
     if (inside) {
       const double t_here = arrival_s(p, p.along_m);
@@ -419,7 +434,10 @@ bool KeepClear::mover_paths(double now_s, const Pose2D& robot, const VelocityCom
       if (v_req > 1e-3 && std::fabs(l) >= kMinLateral) {
         const double side = dir_r * l > 0.0 ? 1.0 : -1.0;
         const double s_out = (p.half_m - side * p.lat_m) / std::fabs(l);
-        if (in_time(dir_r, v_req, s_out, p.along_m)) {
+        // Crossing under way (the decision to cross was taken outside, perhaps too late to
+        // stop): it only has to stay clear; starting from a stop needs the time margin.
+        const bool under_way = dir_r * v_now > std::max(0.1, 0.5 * v_req);
+        if (in_time(dir_r, v_req, s_out, under_way ? 0.0 : tm)) {
           driving_out = true;
           if (id == 0) id = p.id;
           continue;  // the band drives out of it in time
@@ -475,19 +493,20 @@ bool KeepClear::mover_paths(double now_s, const Pose2D& robot, const VelocityCom
     if (!(std::fabs(p.lat_m) >= p.half_m) || dir_r * l * p.lat_m >= 0.0) continue;
     const double s_in = (std::fabs(p.lat_m) - p.half_m) / std::fabs(l);
     const double s_out = (std::fabs(p.lat_m) + p.half_m) / std::fabs(l);
-    const double along_in = p.along_m + dir_r * cl * s_in;
-    if (in_time(dir_r, v_req, s_out, along_in)) {
+    if (in_time(dir_r, v_req, s_out, tm)) {
       cross_s_in = std::min(cross_s_in, s_in);
       continue;
     }
     double c_in = stopping_speed(s_in - o_.leave_standoff_m);
-    // Too late to stop short of it: drive on if that crosses it before the mover arrives
-    // (without the margin), else stop as short as the brakes allow (and leave it from there).
+    // Too late to stop short of it: drive on if that crosses it clear of the mover (without
+    // the time margin, at least at leave_speed_mps), else stop as short as the brakes allow
+    // (and leave it from there).
     if (c_in < std::max(0.0, v_now) - o_.commit_margin_mps) {
-      const double along_out = p.along_m + dir_r * cl * s_out;
-      const double t_arr = crossing_arrival_s(p, along_in, along_out);
-      const double v_go = std::max({v_now, v_req, o_.leave_speed_mps});
-      if (travel_s(s_out, std::max(0.0, v_now), v_go) < t_arr) continue;
+      if (in_time(dir_r, std::max({v_now, v_req, o_.leave_speed_mps}), s_out, 0.0)) {
+        driving_out = true;  // committed: no stop (the mover's, the watch's) may hold it in
+        if (id == 0) id = p.id;
+        continue;
+      }
       c_in = 0.0;
     }
     if (c_in < cap) {
@@ -742,7 +761,11 @@ KeepClearOutput KeepClear::step_filter(double now_s, const Pose2D& robot,
     // would be inside it: the path's decision holds (stopping there is standing in its way).
     const bool stop_inside = mover_mode_ == PathMode::kStopping &&
                              mover_conflict_m_ - mover_travel_m_ - o_.standoff_m > cross_s_in;
-    if (driving_out || stop_inside) {
+    if (driving_out) {
+      out.path_speed_cap_mps = std::numeric_limits<double>::infinity();
+      out.conflict_distance_m = std::numeric_limits<double>::infinity();
+      crossing = true;
+    } else if (stop_inside) {
       out.path_speed_cap_mps = watch_cap;
       out.conflict_distance_m = watch_conflict;
       crossing = true;

@@ -282,7 +282,9 @@ class KeepClear {
                     const MoverPath& p) const noexcept;
   /// The movers' paths: the leave command when the robot stands in one (true), else the
   /// forward speed cap that keeps it out of them (`cap_mps`, inf: none); `driving_out`: in
-  /// one, the requested motion leaves it in time; `cross_s_in_m`: the nearest strip ahead the
+  /// one, the requested motion leaves it in time, or too late to stop short of one it
+  /// crosses it clear of the mover (no stop may hold it in); `cross_s_in_m`: the nearest
+  /// strip ahead the
   /// requested motion crosses in time (inf: none).
   bool mover_paths(double now_s, const Pose2D& robot, const VelocityCommand& requested,
                    const VelocityCommand& current, const ClearanceMap& c,

@@ -1368,5 +1368,248 @@ TEST(KeepClearPath, AConflictSeenTooLateIsCrossedUnlessHeadOn) {
   }
 }
 
+// ---- KeepClear: a mover's path (the line it walks) -----------------------------------------
+
+namespace mover_path {
+
+// A walker along y = 0 (east, 0.8 m/s), the robot near its line; nothing else in the world
+// unless `wall` is set (a disc the way out must avoid).
+struct Walk {
+  KeepClear kc;
+  DiscClearance map;
+  KeepClearOptions o;
+  Pose2D robot{0.0, 0.0, std::numbers::pi / 2};  // facing north, across the line
+  VelocityCommand cur;
+  Point2D walker{-3.0, 0.0};
+  Point2D walker_v{0.8, 0.0};
+  bool walker_moving = true;  // the tracker's verdict
+  bool walker_seen = true;    // in the tracker's output at all
+  double t_s = 10.0;
+  static constexpr double kDt = 0.01;
+  explicit Walk(const KeepClearOptions& opt = {}) : o(opt) {
+    map.centre = {50.0, 50.0};  // free space (the walker is in the movers only)
+    EXPECT_TRUE(kc.init(o).ok());
+  }
+  [[nodiscard]] double half() const { return o.robot_radius_m + 0.25 + o.mover_path_margin_m; }
+  /// One cycle; the robot follows the output exactly (the walker keeps walking).
+  KeepClearOutput step(const VelocityCommand& want, bool move_robot = true) {
+    t_s += kDt;
+    walker.x_m += walker_v.x_m * kDt;
+    walker.y_m += walker_v.y_m * kDt;
+    TrackedObstacle m;
+    m.id = 7;
+    m.position = walker;
+    m.velocity = walker_moving ? walker_v : Point2D{};
+    m.radius_m = 0.25;
+    m.first_seen_s = 0.0;
+    m.last_seen_s = t_s;
+    m.moving = walker_moving;
+    const std::span<const TrackedObstacle> tracks =
+        walker_seen ? std::span<const TrackedObstacle>(&m, 1) : std::span<const TrackedObstacle>{};
+    const std::span<const TrackedObstacle> movers =
+        walker_seen && walker_moving ? tracks : std::span<const TrackedObstacle>{};
+    const KeepClearOutput out = kc.step(t_s, robot, want, cur, map, kDt, {}, movers, tracks);
+    if (move_robot) {
+      cur = out.cmd;
+      robot.x_m += cur.linear_mps * std::cos(robot.yaw_rad) * kDt;
+      robot.y_m += cur.linear_mps * std::sin(robot.yaw_rad) * kDt;
+      robot.yaw_rad = normalize_angle(robot.yaw_rad + cur.angular_radps * kDt);
+    }
+    return out;
+  }
+  [[nodiscard]] double gap() const {
+    return std::hypot(robot.x_m - walker.x_m, robot.y_m - walker.y_m) - o.robot_radius_m - 0.25;
+  }
+};
+
+}  // namespace mover_path
+
+TEST(KeepClearMoverPath, AHeldRobotInAWalkersPathLeavesItSidewaysAndIsNeverTouched) {
+  // Standing on the line, the walker 3 m away: out of the strip (forwards or in reverse)
+  // within the base's limits, well before the walker passes; never turning in place.
+  mover_path::Walk w;
+  bool left = false;
+  double min_gap = 1e9;
+  for (int i = 0; i < 600; ++i) {
+    const KeepClearOutput out = w.step({});
+    if (i == 0) {
+      EXPECT_EQ(out.state, KeepClearState::kLeavingPath);
+      EXPECT_EQ(out.path_mover_id, 7u);
+    }
+    EXPECT_LE(std::fabs(out.cmd.linear_mps), 0.6 + 1e-9);
+    min_gap = std::min(min_gap, w.gap());
+    if (!left && std::fabs(w.robot.y_m) >= w.half()) {
+      left = true;
+      EXPECT_LT(w.walker.x_m, -w.half()) << "out of the strip before the walker gets there";
+    }
+  }
+  EXPECT_TRUE(left);
+  EXPECT_GT(min_gap, 0.1);
+}
+
+TEST(KeepClearMoverPath, TheStripsHalfWidthOnBothSides) {
+  for (const double y : {-0.02, 0.02}) {
+    mover_path::Walk w;
+    w.robot.y_m = w.half() + y;
+    const KeepClearOutput out = w.step({}, false);
+    EXPECT_EQ(out.state == KeepClearState::kLeavingPath, y < 0.0) << y;
+  }
+}
+
+TEST(KeepClearMoverPath, TheHorizonOnBothSides) {
+  // The walker reaches the robot's disc (the strip's half-width short of its centre) in
+  // mover_path_horizon_s minus or plus 0.1 s.
+  for (const double dt : {-0.1, 0.1}) {
+    mover_path::Walk w;
+    const double arrive = w.o.mover_path_horizon_s + dt;
+    w.walker.x_m = -(w.half() + 0.8 * arrive) + 0.8 * mover_path::Walk::kDt;
+    const KeepClearOutput out = w.step({}, false);
+    EXPECT_EQ(out.state == KeepClearState::kLeavingPath, dt < 0.0) << dt;
+  }
+}
+
+TEST(KeepClearMoverPath, BehindAWalkerWalkingAwayIsNoConflict) {
+  mover_path::Walk w;
+  w.walker.x_m = -w.half() - 0.3;  // the robot is behind it
+  w.walker_v = {-0.8, 0.0};
+  const KeepClearOutput out = w.step({}, false);
+  EXPECT_NE(out.state, KeepClearState::kLeavingPath);
+  EXPECT_EQ(out.cmd.linear_mps, 0.0);
+}
+
+TEST(KeepClearMoverPath, DrivingOutInTimePassesTheBandsCommandOnBothSidesOfTheMargin) {
+  // Starting from a stop on the line's centre north at 0.6 m/s (0.5 m/s²): with the walker
+  // 2.3 m away its footprint stays the strip's half-width clear of the walker and of where
+  // the walker is mover_time_margin_s later, all the way out; 2.1 m away it does not (it
+  // would without the margin: 1.7 m is the limit then).
+  for (const double x : {-2.1, -2.3}) {
+    mover_path::Walk w;
+    w.walker.x_m = x - 0.8 * mover_path::Walk::kDt;
+    const KeepClearOutput out = w.step({0.6, 0.0}, false);
+    if (x < -2.2) {
+      EXPECT_NE(out.state, KeepClearState::kLeavingPath) << x;
+      EXPECT_DOUBLE_EQ(out.cmd.linear_mps, 0.6) << x;
+    } else {
+      EXPECT_EQ(out.state, KeepClearState::kLeavingPath) << x;
+    }
+  }
+  // Under way already (0.6 m/s), the same walker 2.1 m away lets it drive on: only the
+  // clearance counts then (a crossing decided on is not broken off).
+  mover_path::Walk w;
+  w.cur = {0.6, 0.0};
+  w.walker.x_m = -2.1 - 0.8 * mover_path::Walk::kDt;
+  EXPECT_NE(w.step({0.6, 0.0}, false).state, KeepClearState::kLeavingPath);
+}
+
+TEST(KeepClearMoverPath, OutsideItDoesNotDriveIntoTheStripUnlessItCrossesInTime) {
+  // South of the line driving north at 0.6 m/s: the walker near (crossing not in time) stops
+  // the robot outside the strip; far (beyond the horizon) lets it cross.
+  for (const double start_x : {-2.0, -8.0}) {
+    mover_path::Walk w;
+    w.robot.y_m = -2.0;
+    w.walker.x_m = start_x;
+    double deepest = -10.0;  // the robot's centre, northmost while the walker is near
+    double min_gap = 1e9;
+    for (int i = 0; i < 1200; ++i) {
+      const KeepClearOutput out = w.step({0.6, 0.0});
+      EXPECT_NE(out.state, KeepClearState::kLeavingPath) << start_x;
+      if (w.walker.x_m < w.half()) deepest = std::max(deepest, w.robot.y_m);
+      min_gap = std::min(min_gap, w.gap());
+    }
+    if (start_x > -3.0) {
+      EXPECT_LE(deepest, -w.half()) << "stopped outside";
+      EXPECT_GT(w.robot.y_m, w.half()) << "crossed behind it once it passed";
+    } else {
+      EXPECT_GT(w.robot.y_m, w.half()) << "crossed ahead of it";
+    }
+    EXPECT_GT(min_gap, 0.3) << start_x;
+  }
+}
+
+TEST(KeepClearMoverPath, TheWayOutIsTheFreeOne) {
+  // North of the centre the shorter way out is forwards; an obstacle ahead makes it reverse.
+  for (const bool blocked : {false, true}) {
+    mover_path::Walk w;
+    w.robot.y_m = 0.2;
+    if (blocked) {
+      w.map.centre = {0.0, 1.0};
+      w.map.radius_m = 0.2;
+    }
+    const KeepClearOutput out = w.step({}, false);
+    ASSERT_EQ(out.state, KeepClearState::kLeavingPath) << blocked;
+    EXPECT_EQ(out.cmd.linear_mps > 0.0, !blocked) << blocked;
+    EXPECT_LT(out.cmd.linear_mps, 0.0 + (blocked ? 0.0 : 1.0)) << blocked;
+  }
+}
+
+TEST(KeepClearMoverPath, HeadingAlongTheLineItTurnsOutOnTheWay) {
+  // Facing the walker along its line (head-on): it drives away from it (reverse) turning
+  // towards the nearer edge, and is out before the walker arrives.
+  mover_path::Walk w;
+  w.robot.yaw_rad = std::numbers::pi;  // facing west, the walker coming east 3 m away
+  w.robot.y_m = 0.1;
+  const KeepClearOutput first = w.step({});
+  ASSERT_EQ(first.state, KeepClearState::kLeavingPath);
+  EXPECT_NE(first.cmd.angular_radps, 0.0);
+  double min_gap = 1e9;
+  for (int i = 0; i < 600; ++i) {
+    w.step({});
+    min_gap = std::min(min_gap, w.gap());
+  }
+  EXPECT_GT(min_gap, 0.0);
+}
+
+TEST(KeepClearMoverPath, ALostWalkerIsWatchedForTheMemoryOnBothSides) {
+  // Tracked for a second, then lost (behind legs): still left for mover_memory_s, moved on.
+  for (const double memory : {0.0, 2.0}) {
+    KeepClearOptions o;
+    o.mover_memory_s = memory;
+    mover_path::Walk w(o);
+    w.walker.x_m = -5.5;
+    w.step({}, false);
+    w.walker_seen = false;
+    const KeepClearOutput out = w.step({}, false);
+    EXPECT_EQ(out.state == KeepClearState::kLeavingPath, memory > 0.0) << memory;
+    for (int i = 0; i < 210; ++i) w.step({}, false);
+    EXPECT_NE(w.step({}, false).state, KeepClearState::kLeavingPath) << "forgotten";
+  }
+}
+
+TEST(KeepClearMoverPath, AWalkerThatStopsOnItsLineIsWatchedBothWays) {
+  // The robot stands on the line behind the walker: no conflict while it walks away; when it
+  // stops (turning round at the end of its walk: its track lives, not moving) it may come
+  // back, and the robot leaves.
+  for (const bool stops : {false, true}) {
+    mover_path::Walk w;
+    w.walker = {-1.5, 0.0};
+    w.walker_v = {-0.8, 0.0};
+    w.step({}, false);
+    w.walker_moving = !stops;
+    if (stops) w.walker_v = {};
+    const KeepClearOutput out = w.step({}, false);
+    EXPECT_EQ(out.state == KeepClearState::kLeavingPath, stops) << stops;
+  }
+}
+
+TEST(KeepClearMoverPath, BadOptionsAreRejected) {
+  KeepClear kc;
+  KeepClearOptions o;
+  o.mover_path_horizon_s = 0.0;
+  EXPECT_FALSE(kc.init(o).ok());
+  o = {};
+  o.leave_speed_mps = 0.0;
+  EXPECT_FALSE(kc.init(o).ok());
+  o = {};
+  o.mover_memory_s = -1.0;
+  EXPECT_FALSE(kc.init(o).ok());
+  o = {};
+  o.mover_path_margin_m = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(kc.init(o).ok());
+  o = {};
+  o.leave_mover_paths = false;
+  o.leave_speed_mps = 0.0;  // not checked when off
+  EXPECT_TRUE(kc.init(o).ok());
+}
+
 }  // namespace
 }  // namespace incline::core
