@@ -417,9 +417,9 @@ bool KeepClear::mover_paths(double now_s, const Pose2D& robot, const VelocityCom
       constexpr double kStep = 0.05;
       for (double t = 0.0; t <= o_.mover_path_horizon_s; t += kStep) {
         const double tau = std::max(0.0, t - t_brake);
-        const double s_t = tau <= t_acc ? u0 * tau + 0.5 * o_.accel_mps2 * tau * tau
-                                        : u0 * t_acc + 0.5 * o_.accel_mps2 * t_acc * t_acc +
-                                              vm * (tau - t_acc);
+        const double s_t =
+            tau <= t_acc ? u0 * tau + 0.5 * o_.accel_mps2 * tau * tau
+                         : u0 * t_acc + 0.5 * o_.accel_mps2 * t_acc * t_acc + vm * (tau - t_acc);
         if (s_t >= s_out) return true;  // out of the strip
         const double along = p.along_m + dir * cl * s_t - p.speed_mps * t;
         const double lat = p.lat_m + dir * l * s_t;
