@@ -212,7 +212,9 @@ TEST(Tasks, TheSimulatorsLoaderAcceptsEveryFile) {
     }
     ASSERT_TRUE(t->navigation.has_value()) << path;
     ASSERT_TRUE(t->navigation->actors.has_value()) << path;  // explicit: [] or [person_1]
-    const bool person = path.filename() == "task5_person.yaml";
+    // Task 5 and its variants from other starts (people/) have person_1.
+    const bool person =
+        path.filename() == "task5_person.yaml" || path.parent_path().filename() == "people";
     EXPECT_EQ(t->navigation->actors->size(), person ? 1u : 0u) << path;
     const bool fault_run = path.parent_path().filename() == "faults";
     EXPECT_EQ(t->navigation->faults.size(), fault_run ? 1u : 0u) << path;
@@ -287,6 +289,30 @@ TEST(Tasks, Task5CrossesThePersonsWalk) {
   const auto p = person->position_at(1.0 + to_cross / 0.6);
   ASSERT_TRUE(p.has_value());
   EXPECT_LT(std::abs(p->x_m - x), 1.0) << "person at x = " << p->x_m << ", crossing at " << x;
+}
+
+TEST(Tasks, PeopleVariantsAreTask5FromOtherStarts) {
+  // config/tasks/people/: task 5's goal, person and limits, only the start differs (and each
+  // is a different one).
+  const auto t5 = drivers::sim::load_task((kTasks / "task5_person.yaml").string());
+  ASSERT_TRUE(t5.ok()) << t5.error();
+  std::set<std::pair<double, double>> starts{
+      {t5->navigation->start.x_m, t5->navigation->start.y_m}};
+  int n = 0;
+  for (const auto& e : fs::directory_iterator(kTasks / "people")) {
+    const auto t = drivers::sim::load_task(e.path().string());
+    ASSERT_TRUE(t.ok()) << t.error();
+    ASSERT_TRUE(t->navigation.has_value()) << e.path();
+    const auto& a = *t->navigation;
+    const auto& b = *t5->navigation;
+    ASSERT_EQ(a.goals.size(), b.goals.size()) << e.path();
+    EXPECT_EQ(a.goals[0].pose.x_m, b.goals[0].pose.x_m) << e.path();
+    EXPECT_EQ(a.goals[0].pose.y_m, b.goals[0].pose.y_m) << e.path();
+    EXPECT_EQ(a.time_limit_s, b.time_limit_s) << e.path();
+    EXPECT_TRUE(starts.insert({a.start.x_m, a.start.y_m}).second) << e.path() << ": same start";
+    ++n;
+  }
+  EXPECT_GE(n, 5);
 }
 
 }  // namespace
