@@ -770,7 +770,11 @@ KeepClearOutput KeepClear::step_filter(double now_s, const Pose2D& robot,
       out.conflict_distance_m = watch_conflict;
       crossing = true;
     }
-    out.path_speed_cap_mps = std::min(out.path_speed_cap_mps, cap);
+    // Kept out of the strip only where the mover's own check stops the robot anyway (its
+    // stop is then at the strip's edge, not inside): crossings it lets through stay.
+    if (mover_mode_ == PathMode::kStopping) {
+      out.path_speed_cap_mps = std::min(out.path_speed_cap_mps, cap);
+    }
   }
 
   // Escape direction: the clearance gradient (towards more free space).
