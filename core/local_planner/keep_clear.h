@@ -49,8 +49,11 @@
 //     the mover arrives) it leaves the strip sideways by the quicker of forwards (at up to
 //     leave_speed_mps) and in reverse (leave_reverse_speed_mps), through free space, turning
 //     towards the strip's normal on the way (leave_turn_rate_radps) when it heads along the
-//     line; outside it, it does not drive into the strip unless it crosses it that early —
-//     it is capped to stop leave_standoff_m short of its edge. The strip spans the line on
+//     line; outside it, where the mover check above stops the robot, the stop is moved to
+//     leave_standoff_m short of the strip's edge unless the robot crosses the strip that
+//     early (closest approach: the strip's half-width from the mover and from where it is
+//     mover_time_margin_s later). A lost mover is watched mover_memory_s, moved on; found
+//     again standing (turning round), it is watched both ways. The strip spans the line on
 //     both sides of the mover's way (a person turning round at the end of its walk comes
 //     back along it), but only ahead of the mover, where the constant-velocity prediction
 //     can reach the robot.
