@@ -82,6 +82,28 @@ Expected<void> KeepClear::init(const KeepClearOptions& o) {
       return Error{"keep_clear: mover_margin_m, mover_time_margin_s and standoff_m must be >= 0"};
     }
   }
+  if (!(std::isfinite(o.mover_memory_s) && o.mover_memory_s >= 0.0) ||
+      !(std::isfinite(o.mover_reacquire_m) && o.mover_reacquire_m >= 0.0)) {
+    return Error{"keep_clear: mover_memory_s and mover_reacquire_m must be >= 0"};
+  }
+  if (o.leave_mover_paths) {
+    if (!pos(o.mover_path_horizon_s) || !pos(o.leave_speed_mps) ||
+        !pos(o.leave_reverse_speed_mps) || !pos(o.leave_check_max_m) ||
+        !(std::isfinite(o.leave_turn_rate_radps) && o.leave_turn_rate_radps >= 0.0)) {
+      return Error{
+          "keep_clear: mover_path_horizon_s, leave_speed_mps, leave_reverse_speed_mps and "
+          "leave_check_max_m must be > 0, leave_turn_rate_radps >= 0"};
+    }
+    if (!(std::isfinite(o.mover_path_margin_m) && o.mover_path_margin_m >= 0.0) ||
+        !(std::isfinite(o.leave_standoff_m) && o.leave_standoff_m >= 0.0) ||
+        !(std::isfinite(o.mover_time_margin_s) && o.mover_time_margin_s >= 0.0) ||
+        !pos(o.stop_decel_mps2) ||
+        !(std::isfinite(o.commit_margin_mps) && o.commit_margin_mps >= 0.0)) {
+      return Error{
+          "keep_clear: mover_path_margin_m, leave_standoff_m, mover_time_margin_s and "
+          "commit_margin_mps must be >= 0, stop_decel_mps2 > 0"};
+    }
+  }
   o_ = o;
   reset();
   return {};
@@ -290,6 +312,279 @@ bool KeepClear::mover_conflict(double now_s, const Pose2D& robot, const Velocity
   return conflict_m < kInf;
 }
 
+bool KeepClear::mover_path(double now_s, const Pose2D& robot, const TrackedObstacle& m,
+                           MoverPath& p) const noexcept {
+  const double speed = std::hypot(m.velocity.x_m, m.velocity.y_m);
+  if (!m.moving || !(speed > 1e-3) || !std::isfinite(speed)) return false;
+  const double lag = std::clamp(now_s - m.last_seen_s, 0.0, 0.5);
+  p.id = m.id;
+  p.mover = {m.position.x_m + m.velocity.x_m * lag, m.position.y_m + m.velocity.y_m * lag};
+  p.speed_mps = speed;
+  p.u = {m.velocity.x_m / speed, m.velocity.y_m / speed};
+  p.n = {-p.u.y_m, p.u.x_m};
+  const double rx = robot.x_m - p.mover.x_m;
+  const double ry = robot.y_m - p.mover.y_m;
+  p.along_m = rx * p.u.x_m + ry * p.u.y_m;
+  p.lat_m = rx * p.n.x_m + ry * p.n.y_m;
+  p.mover_radius_m = m.radius_m;
+  p.half_m = o_.robot_radius_m + m.radius_m + o_.mover_path_margin_m;
+  return true;
+}
+
+double KeepClear::arrival_s(const MoverPath& p, double along) const noexcept {
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  if (along < -p.half_m) return kInf;  // behind it: it walks away
+  const double t = std::max(0.0, along - p.half_m) / p.speed_mps;
+  return t > o_.mover_path_horizon_s ? kInf : t;
+}
+
+double KeepClear::crossing_arrival_s(const MoverPath& p, double along_a,
+                                     double along_b) const noexcept {
+  // Behind the mover all the way: it walks away. Else from where it is nearest ahead.
+  if (std::max(along_a, along_b) < -p.half_m) return std::numeric_limits<double>::infinity();
+  return arrival_s(p, std::max(-p.half_m, std::min(along_a, along_b)));
+}
+
+double KeepClear::travel_s(double s, double v0, double v) const noexcept {
+  v = std::max(v, v0);
+  if (!(v > 1e-3)) return std::numeric_limits<double>::infinity();
+  const double a = o_.accel_mps2;
+  const double s_acc = (v * v - v0 * v0) / (2.0 * a);
+  if (s <= s_acc) return (-v0 + std::sqrt(v0 * v0 + 2.0 * a * std::max(0.0, s))) / a;
+  return (v - v0) / a + (s - s_acc) / v;
+}
+
+bool KeepClear::way_out_free(const ClearanceMap& c, const Pose2D& robot, double dir, double s,
+                             const MoverPath& p) const noexcept {
+  const double hx = dir * std::cos(robot.yaw_rad);
+  const double hy = dir * std::sin(robot.yaw_rad);
+  const double step = std::max(0.01, o_.gradient_step_m);
+  const double d = std::min(s, o_.leave_check_max_m);
+  if (!(d >= 0.0)) return false;
+  const int n = static_cast<int>(std::ceil(d / step));
+  for (int k = 1; k <= n; ++k) {
+    const double t = std::min(static_cast<double>(k) * step, d);
+    const double px = robot.x_m + t * hx;
+    const double py = robot.y_m + t * hy;
+    const double cl = c.clearance_m(px, py);
+    if (cl - o_.robot_radius_m > o_.stop_path_gap_m) continue;
+    // The nearest obstacle there is the mover itself (its marks on the costmap): the way out
+    // leads away from it, the strip's geometry says how far.
+    const double dm = std::hypot(px - p.mover.x_m, py - p.mover.y_m) - p.mover_radius_m;
+    if (dm <= cl + 0.15) continue;
+    return false;
+  }
+  return true;
+}
+
+bool KeepClear::mover_paths(double now_s, const Pose2D& robot, const VelocityCommand& req,
+                            const VelocityCommand& cur, const ClearanceMap& c,
+                            std::span<const TrackedObstacle> movers, VelocityCommand& leave,
+                            double& cap, std::uint32_t& id, bool& driving_out, double& cross_s_in,
+                            double prev_dir) const noexcept {
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  driving_out = false;
+  cross_s_in = kInf;
+  constexpr double kMinLateral = 0.05;  // |sin| below this: driving straight never leaves
+  cap = kInf;
+  id = 0;
+  leave = {};
+  bool leaving = false;
+  double best_t = kInf;
+  const double hx = std::cos(robot.yaw_rad);
+  const double hy = std::sin(robot.yaw_rad);
+  const double v_now = cur.linear_mps;
+  const double tm = o_.mover_time_margin_s;
+  const double dir_r = req.linear_mps >= 0.0 ? 1.0 : -1.0;
+  const double v_req = std::fabs(req.linear_mps);
+  for (const TrackedObstacle& m : movers) {
+    MoverPath p;
+    if (!mover_path(now_s, robot, m, p)) continue;
+    const double l = hx * p.n.x_m + hy * p.n.y_m;   // heading across the line
+    const double cl = hx * p.u.x_m + hy * p.u.y_m;  // heading along it
+    const bool inside = std::fabs(p.lat_m) < p.half_m && p.along_m >= -p.half_m;
+    // Driving `dir` at up to `v` (from the present speed, braking first if that is the other
+    // way) out of (or across) the strip, `s_out` ahead: whether the footprint stays the
+    // strip's half-width clear of the mover all along — of where it is and where it will be
+    // `margin_s` later (crossing ahead of it with that much time to spare).
+    auto in_time = [&](double dir, double v, double s_out, double margin_s) {
+      const double v0 = dir * v_now;
+      const double t_brake = v0 < 0.0 ? -v0 / o_.brake_decel_mps2 : 0.0;
+      const double u0 = std::max(0.0, v0);
+      const double vm = std::max(v, u0);
+      const double t_acc = (vm - u0) / o_.accel_mps2;
+      const double ahead = p.speed_mps * margin_s;
+      constexpr double kStep = 0.05;
+      for (double t = 0.0; t <= o_.mover_path_horizon_s; t += kStep) {
+        const double tau = std::max(0.0, t - t_brake);
+        const double s_t =
+            tau <= t_acc ? u0 * tau + 0.5 * o_.accel_mps2 * tau * tau
+                         : u0 * t_acc + 0.5 * o_.accel_mps2 * t_acc * t_acc + vm * (tau - t_acc);
+        if (s_t >= s_out) return true;  // out of the strip
+        const double along = p.along_m + dir * cl * s_t - p.speed_mps * t;
+        const double lat = p.lat_m + dir * l * s_t;
+        const double da = along - std::clamp(along, 0.0, ahead);
+        if (std::hypot(da, lat) < p.half_m) return false;
+      }
+      return true;
+    };
+    if (inside) {
+      const double t_here = arrival_s(p, p.along_m);
+      if (!(t_here < kInf)) continue;
+      if (v_req > 1e-3 && std::fabs(l) >= kMinLateral) {
+        const double side = dir_r * l > 0.0 ? 1.0 : -1.0;
+        const double s_out = (p.half_m - side * p.lat_m) / std::fabs(l);
+        // Crossing under way (the decision to cross was taken outside, perhaps too late to
+        // stop): it only has to stay clear; starting from a stop needs the time margin.
+        const bool under_way = dir_r * v_now > std::max(0.1, 0.5 * v_req);
+        if (in_time(dir_r, v_req, s_out, under_way ? 0.0 : tm)) {
+          driving_out = true;
+          if (id == 0) id = p.id;
+          continue;  // the band drives out of it in time
+        }
+      }
+      if (t_here >= best_t) continue;
+      // Forwards or in reverse, whichever leaves with more time to spare through free space.
+      double best_score = -kInf;
+      bool found = false;
+      for (const double dir : {1.0, -1.0}) {
+        const double v = dir > 0.0 ? o_.leave_speed_mps : o_.leave_reverse_speed_mps;
+        double side = 0.0;
+        double s_out = 0.0;
+        if (std::fabs(l) >= kMinLateral) {
+          side = dir * l > 0.0 ? 1.0 : -1.0;
+          s_out = (p.half_m - side * p.lat_m) / std::fabs(l);
+        } else {
+          side = p.lat_m >= 0.0 ? 1.0 : -1.0;  // the nearer edge, turning on the way
+          s_out = (p.half_m - std::fabs(p.lat_m)) / kMinLateral;
+        }
+        if (!way_out_free(c, robot, dir, std::min(s_out, o_.leave_check_max_m) + normal_stop_m(v),
+                          p)) {
+          continue;
+        }
+        const double along_b = p.along_m + dir * cl * s_out;
+        const double t_arr = crossing_arrival_s(p, p.along_m, along_b);
+        const double v0 = dir * v_now;
+        const double t_need =
+            (v0 < 0.0 ? -v0 / o_.brake_decel_mps2 : 0.0) + travel_s(s_out, std::max(0.0, v0), v);
+        // The way chosen last cycle keeps its lead unless the other is clearly better
+        // (switching ways costs a brake and a start).
+        const double keep = dir == prev_dir ? o_.leave_switch_s : 0.0;
+        const double score = (t_arr < kInf ? t_arr : 1e6) - t_need + keep;
+        if (score <= best_score) continue;
+        best_score = score;
+        found = true;
+        double w = 0.0;
+        if (std::fabs(l) < 0.7 && std::fabs(cl) > 1e-6) {
+          // d(dir·l)/dt = dir·cl·w: turn so that the heading crosses the line faster.
+          w = side * dir * (cl > 0.0 ? 1.0 : -1.0) * o_.leave_turn_rate_radps;
+        }
+        leave = {dir * v, w};
+      }
+      if (found) {
+        leaving = true;
+        best_t = t_here;
+        id = p.id;
+      }
+      continue;
+    }
+    // Outside: does the requested motion enter the strip, and cross it in time?
+    if (!(v_req > 1e-3) || std::fabs(l) < kMinLateral || dir_r < 0.0) continue;
+    if (!(std::fabs(p.lat_m) >= p.half_m) || dir_r * l * p.lat_m >= 0.0) continue;
+    const double s_in = (std::fabs(p.lat_m) - p.half_m) / std::fabs(l);
+    const double s_out = (std::fabs(p.lat_m) + p.half_m) / std::fabs(l);
+    if (in_time(dir_r, v_req, s_out, tm)) {
+      cross_s_in = std::min(cross_s_in, s_in);
+      continue;
+    }
+    double c_in = stopping_speed(s_in - o_.leave_standoff_m);
+    // Too late to stop short of it: drive on if that crosses it clear of the mover (without
+    // the time margin, at least at leave_speed_mps), else stop as short as the brakes allow
+    // (and leave it from there).
+    if (c_in < std::max(0.0, v_now) - o_.commit_margin_mps) {
+      if (in_time(dir_r, std::max({v_now, v_req, o_.leave_speed_mps}), s_out, 0.0)) {
+        driving_out = true;  // committed: no stop (the mover's, the watch's) may hold it in
+        if (id == 0) id = p.id;
+        continue;
+      }
+      c_in = 0.0;
+    }
+    if (c_in < cap) {
+      cap = c_in;
+      if (!leaving) id = p.id;
+    }
+  }
+  return leaving;
+}
+
+std::span<const TrackedObstacle> KeepClear::watched_movers(
+    double now_s, std::span<const TrackedObstacle> movers,
+    std::span<const TrackedObstacle> tracks) noexcept {
+  std::size_t n = 0;
+  for (const TrackedObstacle& m : movers) {
+    if (n == kMaxMovers) break;
+    merged_[n++] = m;
+  }
+  const std::size_t live = n;
+  // Lost movers, moved on at their last velocity while they are remembered.
+  for (std::size_t i = 0; i < memory_count_ && n < kMaxMovers; ++i) {
+    const TrackedObstacle& r = memory_[i];
+    const double dt = now_s - r.last_seen_s;
+    if (!(dt >= 0.0 && dt <= o_.mover_memory_s)) continue;
+    const Point2D p{r.position.x_m + r.velocity.x_m * dt, r.position.y_m + r.velocity.y_m * dt};
+    // Found again: a live track where it was last seen or is predicted (its own, or a new
+    // one after the tracker lost it). A moving one is among `movers` already; one that does
+    // not move (a person turning round at the end of its walk, or stopping) may walk on
+    // either way along its line: watched both ways at once, from where the track is.
+    const TrackedObstacle* again = nullptr;
+    for (const TrackedObstacle& t : tracks) {
+      const bool near =
+          t.id == r.id ||
+          std::hypot(t.position.x_m - p.x_m, t.position.y_m - p.y_m) < o_.mover_reacquire_m ||
+          std::hypot(t.position.x_m - r.position.x_m, t.position.y_m - r.position.y_m) <
+              o_.mover_reacquire_m;
+      if (near && (again == nullptr || t.moving)) again = &t;
+    }
+    for (std::size_t k = 0; k < live && again == nullptr; ++k) {
+      const TrackedObstacle& m = merged_[k];
+      if (std::hypot(m.position.x_m - p.x_m, m.position.y_m - p.y_m) < o_.mover_reacquire_m) {
+        again = &m;
+      }
+    }
+    if (again != nullptr && again->moving) continue;
+    if (again != nullptr) {
+      for (const double sgn : {1.0, -1.0}) {
+        if (n == kMaxMovers) break;
+        TrackedObstacle g = r;
+        g.position = again->position;
+        g.velocity = {sgn * r.velocity.x_m, sgn * r.velocity.y_m};
+        g.last_seen_s = now_s;
+        merged_[n++] = g;
+      }
+      continue;
+    }
+    TrackedObstacle g = r;
+    g.position = p;
+    g.last_seen_s = now_s;
+    merged_[n++] = g;
+  }
+  // The memory: the live movers as seen, then the lost ones kept above (as last seen).
+  std::array<TrackedObstacle, kMaxMovers> next{};
+  std::size_t m = 0;
+  for (std::size_t k = 0; k < live; ++k) next[m++] = merged_[k];
+  for (std::size_t i = 0; i < memory_count_ && m < kMaxMovers; ++i) {
+    for (std::size_t k = live; k < n; ++k) {
+      if (merged_[k].id == memory_[i].id) {
+        next[m++] = memory_[i];
+        break;
+      }
+    }
+  }
+  memory_ = next;
+  memory_count_ = m;
+  return {merged_.data(), n};
+}
+
 void KeepClear::reset() noexcept {
   head_ = 0;
   count_ = 0;
@@ -304,6 +599,8 @@ void KeepClear::reset() noexcept {
   last_mover_conflict_s_ = 0.0;
   mover_conflict_m_ = 0.0;
   mover_travel_m_ = 0.0;
+  memory_count_ = 0;
+  leave_dir_ = 0.0;
 }
 
 namespace {
@@ -346,9 +643,11 @@ bool KeepClear::stop_path_free(const ClearanceMap& c, const Pose2D& robot, doubl
 KeepClearOutput KeepClear::step(double now_s, const Pose2D& robot, const VelocityCommand& req,
                                 const VelocityCommand& cur, const ClearanceMap& c, double dt_s,
                                 std::span<const Bubble> path_ahead,
-                                std::span<const TrackedObstacle> movers) noexcept {
+                                std::span<const TrackedObstacle> movers,
+                                std::span<const TrackedObstacle> tracks) noexcept {
   bool want_stop = false;
-  KeepClearOutput out = step_filter(now_s, robot, req, cur, c, dt_s, path_ahead, movers, want_stop);
+  KeepClearOutput out =
+      step_filter(now_s, robot, req, cur, c, dt_s, path_ahead, movers, tracks, want_stop);
   out.emergency_brake = o_.enabled && emergency_brake(out.gap_m, cur, out.cmd);
   // A stop (asked for, the yield's hold, or a back-off the other way) inside the stopping
   // distance: zero at once, so the base brakes at its own limit from this cycle on instead
@@ -362,6 +661,7 @@ KeepClearOutput KeepClear::step_filter(double now_s, const Pose2D& robot,
                                        const ClearanceMap& c, double dt_s,
                                        std::span<const Bubble> path_ahead,
                                        std::span<const TrackedObstacle> movers,
+                                       std::span<const TrackedObstacle> tracks,
                                        bool& want_stop) noexcept {
   want_stop = stops_or_reverses(req.linear_mps, cur.linear_mps);
   KeepClearOutput out;
@@ -379,6 +679,7 @@ KeepClearOutput KeepClear::step_filter(double now_s, const Pose2D& robot,
   const double y = robot.y_m;
   const double gap = c.clearance_m(x, y) - o_.robot_radius_m;
   out.gap_m = gap;
+  if (o_.watch_movers || o_.leave_mover_paths) movers = watched_movers(now_s, movers, tracks);
   bool crossing = false;
   if (o_.watch_path) {
     const double cap = watch_path(now_s, robot, req, c, path_ahead, out.conflict_distance_m,
@@ -402,6 +703,9 @@ KeepClearOutput KeepClear::step_filter(double now_s, const Pose2D& robot,
     crossing = path_mode_ == PathMode::kCrossing;
     if (path_mode_ == PathMode::kStopping) out.path_speed_cap_mps = cap;
   }
+  // The clearance watch's part, for a mover's path that overrides the mover's decision.
+  const double watch_cap = out.path_speed_cap_mps;
+  const double watch_conflict = out.conflict_distance_m;
   if (o_.watch_movers) {
     double d = 0.0;
     bool clears = false;
@@ -429,6 +733,47 @@ KeepClearOutput KeepClear::step_filter(double now_s, const Pose2D& robot,
     } else if (mover_mode_ == PathMode::kCrossing) {
       out.path_speed_cap_mps = std::numeric_limits<double>::infinity();
       crossing = true;
+    }
+  }
+  if (o_.leave_mover_paths && !movers.empty()) {
+    VelocityCommand leave;
+    double cap = std::numeric_limits<double>::infinity();
+    std::uint32_t pid = 0;
+    bool driving_out = false;
+    double cross_s_in = std::numeric_limits<double>::infinity();
+    const bool leaving = mover_paths(now_s, robot, req, cur, c, movers, leave, cap, pid,
+                                     driving_out, cross_s_in, leave_dir_);
+    out.path_mover_id = pid;
+    leave_dir_ = leaving ? (leave.linear_mps >= 0.0 ? 1.0 : -1.0) : 0.0;
+    if (leaving) {
+      // Standing in a mover's way: out of it sideways, within the base's limits.
+      out.state = KeepClearState::kLeavingPath;
+      const bool slowing = std::fabs(leave.linear_mps) < std::fabs(cur.linear_mps) ||
+                           leave.linear_mps * cur.linear_mps < 0.0;
+      const double dv = (slowing ? o_.brake_decel_mps2 : o_.accel_mps2) * dt_s;
+      out.cmd.linear_mps = std::clamp(leave.linear_mps, cur.linear_mps - dv, cur.linear_mps + dv);
+      out.cmd.angular_radps = leave.angular_radps;
+      out.path_speed_cap_mps = std::numeric_limits<double>::infinity();
+      want_stop = stops_or_reverses(leave.linear_mps, cur.linear_mps);
+      return out;
+    }
+    // Driving out of a mover's path in time, or crossing it in time where the mover's stop
+    // would be inside it: the path's decision holds (stopping there is standing in its way).
+    const bool stop_inside = mover_mode_ == PathMode::kStopping &&
+                             mover_conflict_m_ - mover_travel_m_ - o_.standoff_m > cross_s_in;
+    if (driving_out) {
+      out.path_speed_cap_mps = std::numeric_limits<double>::infinity();
+      out.conflict_distance_m = std::numeric_limits<double>::infinity();
+      crossing = true;
+    } else if (stop_inside) {
+      out.path_speed_cap_mps = watch_cap;
+      out.conflict_distance_m = watch_conflict;
+      crossing = true;
+    }
+    // Kept out of the strip only where the mover's own check stops the robot anyway (its
+    // stop is then at the strip's edge, not inside): crossings it lets through stay.
+    if (mover_mode_ == PathMode::kStopping) {
+      out.path_speed_cap_mps = std::min(out.path_speed_cap_mps, cap);
     }
   }
 
@@ -565,6 +910,8 @@ const char* to_string(KeepClearState s) noexcept {
       return "escaping";
     case KeepClearState::kCrossing:
       return "crossing";
+    case KeepClearState::kLeavingPath:
+      return "leaving_path";
   }
   return "unknown";
 }

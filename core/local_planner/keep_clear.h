@@ -42,6 +42,21 @@
 //     (standing in the mover's way is worse); otherwise it is capped to stop standoff_m short
 //     of the stretch (stopping_speed()). The decision holds until no conflict has been seen
 //     for hold_s. A mover's decision overrides the clearance watch's.
+//   - a tracked mover's path is also the line it walks on, farther than the conflict check's
+//     horizon: the strip of half-width robot_radius_m + its radius + mover_path_margin_m ahead
+//     of it, as far as it walks in mover_path_horizon_s. The robot never stands, waits or
+//     turns in place in it: inside it (and not driving out of it mover_time_margin_s before
+//     the mover arrives) it leaves the strip sideways by the quicker of forwards (at up to
+//     leave_speed_mps) and in reverse (leave_reverse_speed_mps), through free space, turning
+//     towards the strip's normal on the way (leave_turn_rate_radps) when it heads along the
+//     line; outside it, where the mover check above stops the robot, the stop is moved to
+//     leave_standoff_m short of the strip's edge unless the robot crosses the strip that
+//     early (closest approach: the strip's half-width from the mover and from where it is
+//     mover_time_margin_s later). A lost mover is watched mover_memory_s, moved on; found
+//     again standing (turning round), it is watched both ways. The strip spans the line on
+//     both sides of the mover's way (a person turning round at the end of its walk comes
+//     back along it), but only ahead of the mover, where the constant-velocity prediction
+//     can reach the robot.
 // Memory is fixed arrays; step() is real-time safe.
 
 #include <array>
@@ -115,14 +130,32 @@ struct KeepClearOptions {
   double mover_margin_m = 0.1;       ///< clearance kept between the footprint and the mover
   double mover_horizon_s = 2.0;      ///< movers are predicted this far ahead
   double mover_time_margin_s = 0.6;  ///< time kept between the robot's and the mover's passage
+  // A mover's path, the line it walks (see the file comment).
+  bool leave_mover_paths = true;
+  double mover_path_horizon_s = 6.0;      ///< the strip reaches this far ahead in time
+  double mover_path_margin_m = 0.15;      ///< half-width beyond contact
+  double leave_speed_mps = 0.6;           ///< forwards out of the strip at up to this
+  double leave_reverse_speed_mps = 0.28;  ///< in reverse (limits.max_reverse_speed_mps)
+  double leave_turn_rate_radps = 0.8;     ///< turning towards the strip's normal on the way
+  double leave_standoff_m = 0.05;         ///< stops this short of the strip's edge
+  double leave_switch_s = 0.5;  ///< the other way out must spare this much more time to switch
+  /// The way out must be free (stop_path_gap_m) this far, or to the strip's edge plus the stop.
+  double leave_check_max_m = 2.0;
+  /// A mover the tracker loses (hidden behind a table's legs, another person) is still
+  /// watched this long, moved on at its last velocity (0: not at all) — its track gone, not
+  /// merely slowed below a mover's speed (a person turning round keeps its track) ...
+  double mover_memory_s = 2.0;
+  /// ... until a track comes up within this of where it is predicted or was last seen.
+  double mover_reacquire_m = 0.5;
 };
 
 enum class KeepClearState : std::uint8_t {
-  kClear,       ///< nothing approaching: the command passes unchanged
-  kYielding,    ///< an obstacle approaches: no motion towards it
-  kBackingOff,  ///< an obstacle approaches and is close: moving away from it
-  kEscaping,    ///< held on an obstacle: creeping out of it
-  kCrossing,    ///< a conflict ahead seen too late to stop short of it: driving on through
+  kClear,        ///< nothing approaching: the command passes unchanged
+  kYielding,     ///< an obstacle approaches: no motion towards it
+  kBackingOff,   ///< an obstacle approaches and is close: moving away from it
+  kEscaping,     ///< held on an obstacle: creeping out of it
+  kCrossing,     ///< a conflict ahead seen too late to stop short of it: driving on through
+  kLeavingPath,  ///< standing in a mover's path: driving out of it sideways
 };
 
 struct KeepClearOutput {
@@ -141,6 +174,9 @@ struct KeepClearOutput {
   double mover_conflict_m = 0.0;
   /// The id of the mover in conflict (0: none).
   std::uint32_t mover_id = 0;
+  /// The id of the mover whose path (see the file comment) the robot leaves or is kept out
+  /// of (0: none).
+  std::uint32_t path_mover_id = 0;
   /// The command brakes with an obstacle inside the normal stopping distance (see
   /// KeepClearOptions::brake_decel_mps2): brake at the base's limit, unramped.
   bool emergency_brake = false;
@@ -156,11 +192,13 @@ class KeepClear {
   /// One cycle: `requested` is what the band (or the navigator) wants, `current` the velocity
   /// now, `now_s` a monotonic time, `dt_s` the cycle period, `path_ahead` the band from the
   /// robot onwards (empty: the heading is the path), `movers` the tracked moving obstacles
-  /// (ObstacleTracker::movers(), map frame). Real-time safe.
+  /// (ObstacleTracker::movers(), map frame), `tracks` all the live tracks (tracks(): a mover
+  /// that stops being one while its track lives, turning round, is not lost). Real-time safe.
   KeepClearOutput step(double now_s, const Pose2D& robot, const VelocityCommand& requested,
                        const VelocityCommand& current, const ClearanceMap& clearance, double dt_s,
                        std::span<const Bubble> path_ahead = {},
-                       std::span<const TrackedObstacle> movers = {}) noexcept;
+                       std::span<const TrackedObstacle> movers = {},
+                       std::span<const TrackedObstacle> tracks = {}) noexcept;
 
   /// Whether braking from `current` to `command` with `gap_m` of free space left is an
   /// emergency (see KeepClearOptions::brake_decel_mps2). Real-time safe.
@@ -208,7 +246,8 @@ class KeepClear {
   KeepClearOutput step_filter(double now_s, const Pose2D& robot, const VelocityCommand& requested,
                               const VelocityCommand& current, const ClearanceMap& clearance,
                               double dt_s, std::span<const Bubble> path_ahead,
-                              std::span<const TrackedObstacle> movers, bool& want_stop) noexcept;
+                              std::span<const TrackedObstacle> movers,
+                              std::span<const TrackedObstacle> tracks, bool& want_stop) noexcept;
   void apply_path_cap(KeepClearOutput& out, const VelocityCommand& current,
                       double dt_s) const noexcept;
   /// The nearest mover conflict on the path ahead: whether there is one, its distance along
@@ -218,7 +257,56 @@ class KeepClear {
                       std::span<const TrackedObstacle> movers, double& conflict_m, bool& clears,
                       std::uint32_t& id) const noexcept;
 
+  /// A mover's path (the strip of the file comment) in the robot's terms.
+  struct MoverPath {
+    std::uint32_t id = 0;
+    Point2D u;             // the mover's walking direction (unit)
+    Point2D n;             // its left normal
+    double speed_mps = 0;  // the mover's speed
+    double along_m = 0;    // robot's centre ahead of the mover's, along u
+    double lat_m = 0;      // ... left of its line, along n
+    double half_m = 0;     // the strip's half-width
+    Point2D mover;         // the mover's centre now
+    double mover_radius_m = 0;
+  };
+  /// `m` in the robot's terms, for the robot at `robot`; false when it does not move.
+  bool mover_path(double now_s, const Pose2D& robot, const TrackedObstacle& m,
+                  MoverPath& p) const noexcept;
+  /// When the mover reaches a robot whose centre is `along_m` ahead of it (inf: never within
+  /// mover_path_horizon_s; 0: there already).
+  double arrival_s(const MoverPath& p, double along_m) const noexcept;
+  /// When the mover reaches a robot driving from `along_a_m` to `along_b_m` ahead of it.
+  double crossing_arrival_s(const MoverPath& p, double along_a_m, double along_b_m) const noexcept;
+  /// Time to drive `s_m` from `v0_mps` (>= 0) accelerating at accel_mps2 up to `v_mps`.
+  double travel_s(double s_m, double v0_mps, double v_mps) const noexcept;
+  /// Whether driving `dir` (±1) out `s_m` along the heading stays free of static obstacles
+  /// (the mover itself, nearest to a point, does not count).
+  bool way_out_free(const ClearanceMap& c, const Pose2D& robot, double dir, double s_m,
+                    const MoverPath& p) const noexcept;
+  /// The movers' paths: the leave command when the robot stands in one (true), else the
+  /// forward speed cap that keeps it out of them (`cap_mps`, inf: none); `driving_out`: in
+  /// one, the requested motion leaves it in time, or too late to stop short of one it
+  /// crosses it clear of the mover (no stop may hold it in); `cross_s_in_m`: the nearest
+  /// strip ahead the
+  /// requested motion crosses in time (inf: none).
+  bool mover_paths(double now_s, const Pose2D& robot, const VelocityCommand& requested,
+                   const VelocityCommand& current, const ClearanceMap& c,
+                   std::span<const TrackedObstacle> movers, VelocityCommand& leave, double& cap_mps,
+                   std::uint32_t& id, bool& driving_out, double& cross_s_in_m,
+                   double prev_dir) const noexcept;
+
+  /// The movers watched this cycle: `movers` and the remembered ones it lost (moved on to
+  /// `now_s`), in merged_; the memory updated. Returns merged_'s span.
+  std::span<const TrackedObstacle> watched_movers(double now_s,
+                                                  std::span<const TrackedObstacle> movers,
+                                                  std::span<const TrackedObstacle> tracks) noexcept;
+
   KeepClearOptions o_;
+  static constexpr std::size_t kMaxMovers = ObstacleTracker::kMaxTracks;
+  std::array<TrackedObstacle, kMaxMovers> memory_{};  // as last seen
+  std::size_t memory_count_ = 0;
+  double leave_dir_ = 0.0;  // the way out chosen last cycle (±1, 0: none)
+  std::array<TrackedObstacle, kMaxMovers> merged_{};
   std::array<ProbeSet, kProbeHistory> probes_{};
   enum class PathMode : std::uint8_t { kNone, kStopping, kCrossing };
   PathMode path_mode_ = PathMode::kNone;
