@@ -1353,6 +1353,35 @@ TEST(KeepClear, DrivingAwayFromAWalkerKeepsTheSpeedWhileTheWayAheadIsFree) {
   }
 }
 
+TEST(KeepClear, DrivingAwayKeepsTheSpeedOnlyWhileItsStopFitsInTheBandAhead) {
+  // As above, in free space, with the band ahead of the robot given: its end is the goal (or
+  // where the plan stops), and a band braking for it must not be held on. A stop from 0.6 m/s
+  // needs 0.6 * 0.15 + 0.6^2 / 2 = 0.27 m: a 0.35 m band keeps the speed, a 0.2 m band lets
+  // the band slow.
+  for (double band_m : {0.35, 0.2}) {
+    KeepClear kc;
+    ASSERT_TRUE(kc.init({}).ok());
+    TwoDiscClearance map;
+    map.a = {-(0.32 + 0.25 + 0.7), 0.0};
+    Pose2D robot{0.0, 0.0, 0.0};
+    VelocityCommand cur{0.6, 0.0};
+    bool held = false;
+    for (int i = 1; i <= 60; ++i) {
+      map.a.x_m += 1.4 * KeepClearRun::kDt;
+      const double gap_behind = std::hypot(robot.x_m - map.a.x_m, robot.y_m - map.a.y_m) - 0.57;
+      const VelocityCommand band{gap_behind < 0.4 ? 0.3 : 0.6, 0.0};
+      const std::array<Bubble, 2> ahead{Bubble{{robot.x_m, 0.0}, 1.0},
+                                        Bubble{{robot.x_m + band_m, 0.0}, 1.0}};
+      const auto out =
+          kc.step(i * KeepClearRun::kDt, robot, band, cur, map, KeepClearRun::kDt, ahead);
+      if (band.linear_mps < 0.6 && out.cmd.linear_mps >= 0.6 - 1e-9) held = true;
+      cur = out.cmd;
+      robot.x_m += cur.linear_mps * KeepClearRun::kDt;
+    }
+    EXPECT_EQ(held, band_m > 0.27) << band_m;
+  }
+}
+
 TEST(KeepClear, BackOffStartsOnTheTimeToContactOnBothSides) {
   // A stopped robot facing +x, a person walking at it from behind: at 0.8 m/s the time to
   // contact falls below back_off_time_s (0.8 s) while the gap is still 0.4-0.55 m (> the
