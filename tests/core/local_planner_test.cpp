@@ -1323,63 +1323,53 @@ class TwoDiscClearance final : public ClearanceMap {
   [[nodiscard]] bool covers(double, double) const noexcept override { return true; }
 };
 
-TEST(KeepClear, DrivingAwayFromAWalkerKeepsTheSpeedWhileTheWayAheadIsFree) {
-  // A runner catches up from behind at 1.4 m/s; the robot drives away at 0.6 m/s and the
-  // band, seeing the clearance shrink, asks for 0.3 below a 0.4 m gap. The filter keeps 0.6
-  // while a stop from it straight ahead (0.27 m) stays in free space; with a table 0.45 m
-  // ahead at the start (0.6 m/s closes it below that within 0.3 s) it lets the band slow.
-  for (bool blocked : {false, true}) {
-    KeepClear kc;
-    ASSERT_TRUE(kc.init({}).ok());
-    TwoDiscClearance map;
-    map.a = {-(0.32 + 0.25 + 0.7), 0.0};
-    if (blocked) map.b = {0.32 + 0.25 + 0.45, 0.0};
-    Pose2D robot{0.0, 0.0, 0.0};
-    VelocityCommand cur{0.6, 0.0};
-    bool held = false;
-    for (int i = 1; i <= 60; ++i) {
-      map.a.x_m += 1.4 * KeepClearRun::kDt;
-      const double gap_behind = std::hypot(robot.x_m - map.a.x_m, robot.y_m - map.a.y_m) - 0.57;
-      const VelocityCommand band{gap_behind < 0.4 ? 0.3 : 0.6, 0.0};
-      const auto out = kc.step(i * KeepClearRun::kDt, robot, band, cur, map, KeepClearRun::kDt);
-      if (band.linear_mps < 0.6 && out.cmd.linear_mps >= 0.6 - 1e-9) {
-        held = true;
-        EXPECT_EQ(out.state, KeepClearState::kBackingOff) << i;
-      }
-      cur = out.cmd;
-      robot.x_m += cur.linear_mps * KeepClearRun::kDt;
+// A runner catches up from behind at 1.4 m/s; the robot drives away at 0.6 m/s and the band,
+// seeing the clearance shrink, asks for 0.3 below a 0.4 m gap. Whether the filter ever keeps
+// 0.6 over the band's 0.3: with a table `table_ahead_m` ahead at the start (< 0: none) and
+// the band ahead `band_m` long (< 0: not given). A held cycle is a back-off.
+bool runner_speed_held(double table_ahead_m, double band_m) {
+  KeepClear kc;
+  EXPECT_TRUE(kc.init({}).ok());
+  TwoDiscClearance map;
+  map.a = {-(0.32 + 0.25 + 0.7), 0.0};
+  if (table_ahead_m >= 0.0) map.b = {0.32 + 0.25 + table_ahead_m, 0.0};
+  Pose2D robot{0.0, 0.0, 0.0};
+  VelocityCommand cur{0.6, 0.0};
+  bool held = false;
+  for (int i = 1; i <= 60; ++i) {
+    map.a.x_m += 1.4 * KeepClearRun::kDt;
+    const double gap_behind = std::hypot(robot.x_m - map.a.x_m, robot.y_m - map.a.y_m) - 0.57;
+    const VelocityCommand band{gap_behind < 0.4 ? 0.3 : 0.6, 0.0};
+    const std::array<Bubble, 2> ahead{Bubble{{robot.x_m, 0.0}, 1.0},
+                                      Bubble{{robot.x_m + band_m, 0.0}, 1.0}};
+    const auto out =
+        kc.step(i * KeepClearRun::kDt, robot, band, cur, map, KeepClearRun::kDt,
+                band_m >= 0.0 ? std::span<const Bubble>(ahead) : std::span<const Bubble>{});
+    if (band.linear_mps < 0.6 && out.cmd.linear_mps >= 0.6 - 1e-9) {
+      held = true;
+      EXPECT_EQ(out.state, KeepClearState::kBackingOff) << i;
     }
-    EXPECT_EQ(held, !blocked);
+    cur = out.cmd;
+    robot.x_m += cur.linear_mps * KeepClearRun::kDt;
   }
+  return held;
+}
+
+TEST(KeepClear, DrivingAwayFromAWalkerKeepsTheSpeedWhileTheWayAheadIsFree) {
+  // The filter keeps 0.6 while a stop from it straight ahead (0.27 m) stays in free space;
+  // with a table 0.45 m ahead at the start (0.6 m/s closes it below that within 0.3 s) it
+  // lets the band slow.
+  EXPECT_TRUE(runner_speed_held(-1.0, -1.0));
+  EXPECT_FALSE(runner_speed_held(0.45, -1.0));
 }
 
 TEST(KeepClear, DrivingAwayKeepsTheSpeedOnlyWhileItsStopFitsInTheBandAhead) {
-  // As above, in free space, with the band ahead of the robot given: its end is the goal (or
-  // where the plan stops), and a band braking for it must not be held on. A stop from 0.6 m/s
-  // needs 0.6 * 0.15 + 0.6^2 / 2 = 0.27 m: a 0.35 m band keeps the speed, a 0.2 m band lets
-  // the band slow.
-  for (double band_m : {0.35, 0.2}) {
-    KeepClear kc;
-    ASSERT_TRUE(kc.init({}).ok());
-    TwoDiscClearance map;
-    map.a = {-(0.32 + 0.25 + 0.7), 0.0};
-    Pose2D robot{0.0, 0.0, 0.0};
-    VelocityCommand cur{0.6, 0.0};
-    bool held = false;
-    for (int i = 1; i <= 60; ++i) {
-      map.a.x_m += 1.4 * KeepClearRun::kDt;
-      const double gap_behind = std::hypot(robot.x_m - map.a.x_m, robot.y_m - map.a.y_m) - 0.57;
-      const VelocityCommand band{gap_behind < 0.4 ? 0.3 : 0.6, 0.0};
-      const std::array<Bubble, 2> ahead{Bubble{{robot.x_m, 0.0}, 1.0},
-                                        Bubble{{robot.x_m + band_m, 0.0}, 1.0}};
-      const auto out =
-          kc.step(i * KeepClearRun::kDt, robot, band, cur, map, KeepClearRun::kDt, ahead);
-      if (band.linear_mps < 0.6 && out.cmd.linear_mps >= 0.6 - 1e-9) held = true;
-      cur = out.cmd;
-      robot.x_m += cur.linear_mps * KeepClearRun::kDt;
-    }
-    EXPECT_EQ(held, band_m > 0.27) << band_m;
-  }
+  // In free space, with the band ahead of the robot given: its end is the goal (or where the
+  // plan stops), and a band braking for it must not be held on. A stop from 0.6 m/s needs
+  // 0.6 * 0.15 + 0.6^2 / 2 = 0.27 m: a 0.35 m band keeps the speed, a 0.2 m band lets the
+  // band slow.
+  EXPECT_TRUE(runner_speed_held(-1.0, 0.35));
+  EXPECT_FALSE(runner_speed_held(-1.0, 0.2));
 }
 
 TEST(KeepClear, BackOffStartsOnTheTimeToContactOnBothSides) {
