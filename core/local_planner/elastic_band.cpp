@@ -117,13 +117,14 @@ void ElasticBand::erase(int at) noexcept {
   --count_;
 }
 
-double ElasticBand::length_m() const noexcept {
+double band_length_m(std::span<const Bubble> band) noexcept {
   double l = 0.0;
-  for (int i = 1; i < count_; ++i) {
-    l += dist(bubbles_[static_cast<std::size_t>(i - 1)].center,
-              bubbles_[static_cast<std::size_t>(i)].center);
-  }
+  for (std::size_t i = 1; i < band.size(); ++i) l += dist(band[i - 1].center, band[i].center);
   return l;
+}
+
+double ElasticBand::length_m() const noexcept {
+  return band_length_m(bubbles());
 }
 
 bool ElasticBand::reaches_path_end() const noexcept {

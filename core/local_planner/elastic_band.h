@@ -36,6 +36,9 @@ struct Bubble {
   double radius_m = 0.0;  ///< free radius for the robot's centre: clearance − robot radius
 };
 
+/// The length of a band's polyline (its bubbles' centres, first to last). Real-time safe.
+[[nodiscard]] double band_length_m(std::span<const Bubble> band) noexcept;
+
 struct ElasticBandOptions {
   int max_bubbles = 256;
   int max_path_points = 8192;         ///< longest global path accepted

@@ -605,15 +605,6 @@ void KeepClear::reset() noexcept {
 
 namespace {
 
-/// The band's length from its first bubble to its end (m).
-double band_length(std::span<const Bubble> band) noexcept {
-  double l = 0.0;
-  for (std::size_t i = 1; i < band.size(); ++i) {
-    l += std::hypot(band[i].center.x_m - band[i - 1].center.x_m,
-                    band[i].center.y_m - band[i - 1].center.y_m);
-  }
-  return l;
-}
 /// Wanting `v` from `current`: no forward speed, or speed the other way.
 bool stops_or_reverses(double v, double current) noexcept {
   return v == 0.0 || v * current < 0.0;
@@ -858,7 +849,7 @@ KeepClearOutput KeepClear::step_filter(double now_s, const Pose2D& robot,
     const double away_mps = dir * cur.linear_mps;
     if (way_out && away_mps > 0.0 && dir * want.linear_mps < away_mps &&
         stop_path_free(c, robot, dir, away_mps) &&
-        (dir < 0.0 || path_ahead.empty() || normal_stop_m(away_mps) <= band_length(path_ahead))) {
+        (dir < 0.0 || path_ahead.empty() || normal_stop_m(away_mps) <= band_length_m(path_ahead))) {
       want.linear_mps = dir * away_mps;
       out.state = KeepClearState::kBackingOff;
     }
