@@ -141,7 +141,13 @@ void Amcl::set_pose(const Pose2D& pose, const Eigen::Matrix3d& covariance) noexc
   }
   n_ = o_.max_particles;
   for (int i = 0; i < n_; ++i) {
-    const Eigen::Vector3d g(rng_.gaussian(1.0), rng_.gaussian(1.0), rng_.gaussian(1.0));
+    // One draw per statement: the order in which function arguments are evaluated is
+    // unspecified (gcc goes right to left, clang left to right), and a seeded run must be the
+    // same in every build. Yaw first, as the gcc builds drew it, so recorded seeds replay.
+    const double g_yaw = rng_.gaussian(1.0);
+    const double g_y = rng_.gaussian(1.0);
+    const double g_x = rng_.gaussian(1.0);
+    const Eigen::Vector3d g(g_x, g_y, g_yaw);
     const Eigen::Vector3d d = l * g;
     auto& p = poses_[static_cast<std::size_t>(i)];
     p = {pose.x_m + d.x(), pose.y_m + d.y(), normalize_angle(pose.yaw_rad + d.z())};

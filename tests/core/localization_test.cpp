@@ -448,6 +448,33 @@ TEST(LocalizationAmcl, SameSeedSameParticlesOtherSeedOthers) {
   EXPECT_NE(run(5), run(6));
 }
 
+// The initial cloud is the seed's draws in one fixed order, in every build: yaw, then y, then
+// x for each particle. (Drawn inside one argument list, gcc and clang builds disagreed, and a
+// seeded run of the sanitizer builds was not the run of the release build.)
+TEST(LocalizationAmcl, InitialCloudDrawsInOneOrderInEveryBuild) {
+  const auto map = make_room();
+  Amcl amcl;
+  auto o = room_options();
+  o.seed = 11;
+  ASSERT_TRUE(amcl.init(map, o).ok());
+  const Pose2D at{2.0, 1.5, 0.25};
+  const double sx = 0.3;
+  const double sy = 0.02;
+  const double syaw = 0.004;
+  amcl.set_pose(at, Eigen::Vector3d(sx * sx, sy * sy, syaw * syaw).asDiagonal());
+  Rng r(11);
+  ASSERT_EQ(amcl.particle_count(), o.max_particles);
+  for (int i = 0; i < 50; ++i) {
+    const double g_yaw = r.gaussian(1.0);
+    const double g_y = r.gaussian(1.0);
+    const double g_x = r.gaussian(1.0);
+    const Pose2D& p = amcl.particles()[i];
+    ASSERT_NEAR(p.x_m, at.x_m + sx * g_x, 1e-12) << "particle " << i;
+    ASSERT_NEAR(p.y_m, at.y_m + sy * g_y, 1e-12) << "particle " << i;
+    ASSERT_NEAR(p.yaw_rad, at.yaw_rad + syaw * g_yaw, 1e-12) << "particle " << i;
+  }
+}
+
 TEST(LocalizationAmcl, GatesUpdatesOnBothSidesOfTheMotionThresholds) {
   const auto map = make_room();
   Amcl amcl;

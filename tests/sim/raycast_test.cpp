@@ -320,7 +320,11 @@ TEST_P(RayMarch, AgreesWithRayMarchingOnRandomRays) {
   Rng rng(42);
   int hits = 0;
   for (int i = 0; i < 600; ++i) {
-    const Eigen::Vector3d o(rng.uniform(0.2, 12.8), rng.uniform(0.2, 9.8), rng.uniform(0.05, 1.2));
+    // One draw per statement: argument evaluation order differs between compilers.
+    const double ox = rng.uniform(0.2, 12.8);
+    const double oy = rng.uniform(0.2, 9.8);
+    const double oz = rng.uniform(0.05, 1.2);
+    const Eigen::Vector3d o(ox, oy, oz);
     if (inside(w, o, Visibility::kSolid)) continue;
     const double az = rng.uniform(-std::numbers::pi, std::numbers::pi);
     const double el = rng.uniform(-0.6, 0.3);
