@@ -194,6 +194,19 @@ keep_clear:                    # people walking into the robot or its way (core/
   back_off_speed_mps: 0.25       # backing-off speed (<= limits.max_reverse_speed_mps)
   hold_s: 0.6                    # the yield lasts this long after the last approach seen
   emergency_margin_m: 0.1        # braking unramped inside the stopping distance plus this
+  # A tracked person's path: the strip its line sweeps ahead in time. The robot never stands,
+  # waits or turns in place in it; it drives out sideways and crosses only with clearance.
+  leave_mover_paths: true
+  mover_path_horizon_s: 6.0      # the strip reaches this far ahead in time
+  mover_path_margin_m: 0.15      # its half-width beyond contact
+  leave_speed_mps: 0.6           # forwards out of the strip at up to this (<= limits.max_speed_mps)
+  leave_reverse_speed_mps: 0.28  # in reverse (<= limits.max_reverse_speed_mps)
+  leave_turn_rate_radps: 0.8     # turning towards the strip's normal on the way out
+  leave_standoff_m: 0.05         # stops this short of the strip's edge
+  leave_switch_s: 0.5            # the other way out must spare this much more time to switch
+  leave_check_max_m: 2.0         # the way out must be free this far (or to the edge plus a stop)
+  mover_memory_s: 2.0            # a lost person (behind table legs) is still watched this long
+  mover_reacquire_m: 0.5         # ... until a track comes up within this of where it should be
 
 planner:                       # VSS-RRT (the paper's Algorithm 1)
   algorithm: vss-rrt           # vss-rrt | rrt | rrt-connect

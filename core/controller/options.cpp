@@ -163,6 +163,17 @@ ControllerOptions controller_options(const service::Config& c, Mode mode) {
   k.back_off_speed_mps = kc.back_off_speed_mps;
   k.hold_s = kc.hold_s;
   k.emergency_margin_m = kc.emergency_margin_m;
+  k.leave_mover_paths = kc.leave_mover_paths;
+  k.mover_path_horizon_s = kc.mover_path_horizon_s;
+  k.mover_path_margin_m = kc.mover_path_margin_m;
+  k.leave_speed_mps = kc.leave_speed_mps;
+  k.leave_reverse_speed_mps = kc.leave_reverse_speed_mps;
+  k.leave_turn_rate_radps = kc.leave_turn_rate_radps;
+  k.leave_standoff_m = kc.leave_standoff_m;
+  k.leave_switch_s = kc.leave_switch_s;
+  k.leave_check_max_m = kc.leave_check_max_m;
+  k.mover_memory_s = kc.mover_memory_s;
+  k.mover_reacquire_m = kc.mover_reacquire_m;
 
   o.navigator = service::navigator_options(c);
   o.default_goal = service::default_goal(c);

@@ -559,6 +559,17 @@ void read_all(Ctx& ctx, const YAML::Node& root, Config& c) {
     s.number("back_off_speed_mps", k.back_off_speed_mps, positive(2.0));
     s.number("hold_s", k.hold_s, nonneg(60.0));
     s.number("emergency_margin_m", k.emergency_margin_m, nonneg(1.0));
+    s.flag("leave_mover_paths", k.leave_mover_paths);
+    s.number("mover_path_horizon_s", k.mover_path_horizon_s, positive(30.0));
+    s.number("mover_path_margin_m", k.mover_path_margin_m, nonneg(2.0));
+    s.number("leave_speed_mps", k.leave_speed_mps, positive(10.0));
+    s.number("leave_reverse_speed_mps", k.leave_reverse_speed_mps, positive(2.0));
+    s.number("leave_turn_rate_radps", k.leave_turn_rate_radps, nonneg(10.0));
+    s.number("leave_standoff_m", k.leave_standoff_m, nonneg(2.0));
+    s.number("leave_switch_s", k.leave_switch_s, nonneg(10.0));
+    s.number("leave_check_max_m", k.leave_check_max_m, positive(10.0));
+    s.number("mover_memory_s", k.mover_memory_s, nonneg(30.0));
+    s.number("mover_reacquire_m", k.mover_reacquire_m, nonneg(5.0));
     s.finish();
   }
   {
@@ -666,6 +677,13 @@ void cross_checks(Ctx& ctx, const Config& c) {
   }
   if (c.keep_clear.back_off_speed_mps > c.limits.max_reverse_speed_mps) {
     ctx.error_at("keep_clear.back_off_speed_mps", "must be within limits.max_reverse_speed_mps");
+  }
+  if (c.keep_clear.leave_speed_mps > c.limits.max_speed_mps) {
+    ctx.error_at("keep_clear.leave_speed_mps", "must be within limits.max_speed_mps");
+  }
+  if (c.keep_clear.leave_reverse_speed_mps > c.limits.max_reverse_speed_mps) {
+    ctx.error_at("keep_clear.leave_reverse_speed_mps",
+                 "must be within limits.max_reverse_speed_mps");
   }
   // The control thread runs alone on its core, above every other thread.
   const auto& t = c.threads;

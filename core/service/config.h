@@ -274,6 +274,18 @@ struct KeepClearConfig {
   double back_off_speed_mps = 0.25;
   double hold_s = 0.6;
   double emergency_margin_m = 0.1;
+  // A tracked person's path: the strip its line sweeps, which the robot leaves and stays out of.
+  bool leave_mover_paths = true;
+  double mover_path_horizon_s = 6.0;
+  double mover_path_margin_m = 0.15;
+  double leave_speed_mps = 0.6;
+  double leave_reverse_speed_mps = 0.28;
+  double leave_turn_rate_radps = 0.8;
+  double leave_standoff_m = 0.05;
+  double leave_switch_s = 0.5;
+  double leave_check_max_m = 2.0;
+  double mover_memory_s = 2.0;
+  double mover_reacquire_m = 0.5;
   friend bool operator==(const KeepClearConfig&, const KeepClearConfig&) = default;
 };
 

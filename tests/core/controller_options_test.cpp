@@ -32,6 +32,26 @@ TEST(ControllerOptions, KeepClearSectionReachesTheFilter) {
   EXPECT_DOUBLE_EQ(k.emergency_margin_m, 0.15);
 }
 
+TEST(ControllerOptions, KeepClearMoverPathFieldsReachTheFilter) {
+  const auto c = parse_ok(
+      "keep_clear:\n  leave_mover_paths: false\n  mover_path_horizon_s: 5.0\n"
+      "  mover_path_margin_m: 0.2\n  leave_speed_mps: 0.5\n  leave_reverse_speed_mps: 0.25\n"
+      "  leave_turn_rate_radps: 0.7\n  leave_standoff_m: 0.08\n  leave_switch_s: 0.4\n"
+      "  leave_check_max_m: 1.5\n  mover_memory_s: 1.5\n  mover_reacquire_m: 0.4\n");
+  const auto k = controller_options(c, Mode::kNavigate).local_planner.keep_clear;
+  EXPECT_FALSE(k.leave_mover_paths);
+  EXPECT_DOUBLE_EQ(k.mover_path_horizon_s, 5.0);
+  EXPECT_DOUBLE_EQ(k.mover_path_margin_m, 0.2);
+  EXPECT_DOUBLE_EQ(k.leave_speed_mps, 0.5);
+  EXPECT_DOUBLE_EQ(k.leave_reverse_speed_mps, 0.25);
+  EXPECT_DOUBLE_EQ(k.leave_turn_rate_radps, 0.7);
+  EXPECT_DOUBLE_EQ(k.leave_standoff_m, 0.08);
+  EXPECT_DOUBLE_EQ(k.leave_switch_s, 0.4);
+  EXPECT_DOUBLE_EQ(k.leave_check_max_m, 1.5);
+  EXPECT_DOUBLE_EQ(k.mover_memory_s, 1.5);
+  EXPECT_DOUBLE_EQ(k.mover_reacquire_m, 0.4);
+}
+
 TEST(ControllerOptions, DefaultsAreTheFiltersOwn) {
   // The file's defaults are the filter's built-in ones (config/incline.yaml equals Config{},
   // checked by the config test), so a run without the section behaves as before it existed.
@@ -46,6 +66,17 @@ TEST(ControllerOptions, DefaultsAreTheFiltersOwn) {
   EXPECT_DOUBLE_EQ(k.back_off_speed_mps, d.back_off_speed_mps);
   EXPECT_DOUBLE_EQ(k.hold_s, d.hold_s);
   EXPECT_DOUBLE_EQ(k.emergency_margin_m, d.emergency_margin_m);
+  EXPECT_EQ(k.leave_mover_paths, d.leave_mover_paths);
+  EXPECT_DOUBLE_EQ(k.mover_path_horizon_s, d.mover_path_horizon_s);
+  EXPECT_DOUBLE_EQ(k.mover_path_margin_m, d.mover_path_margin_m);
+  EXPECT_DOUBLE_EQ(k.leave_speed_mps, d.leave_speed_mps);
+  EXPECT_DOUBLE_EQ(k.leave_reverse_speed_mps, d.leave_reverse_speed_mps);
+  EXPECT_DOUBLE_EQ(k.leave_turn_rate_radps, d.leave_turn_rate_radps);
+  EXPECT_DOUBLE_EQ(k.leave_standoff_m, d.leave_standoff_m);
+  EXPECT_DOUBLE_EQ(k.leave_switch_s, d.leave_switch_s);
+  EXPECT_DOUBLE_EQ(k.leave_check_max_m, d.leave_check_max_m);
+  EXPECT_DOUBLE_EQ(k.mover_memory_s, d.mover_memory_s);
+  EXPECT_DOUBLE_EQ(k.mover_reacquire_m, d.mover_reacquire_m);
 }
 
 TEST(ControllerOptions, TheFilterAcceptsTheConfigurationsLimits) {
@@ -54,7 +85,11 @@ TEST(ControllerOptions, TheFilterAcceptsTheConfigurationsLimits) {
   for (const char* yaml :
        {"keep_clear:\n  back_off_gap_m: 0.05\n", "keep_clear:\n  back_off_gap_m: 0.79\n",
         "keep_clear:\n  back_off_time_s: 0.01\n  hold_s: 0\n  emergency_margin_m: 0\n",
-        "keep_clear:\n  back_off_speed_mps: 0.3\n"}) {
+        "keep_clear:\n  back_off_speed_mps: 0.3\n",
+        "keep_clear:\n  leave_speed_mps: 1.0\n  leave_reverse_speed_mps: 0.3\n",
+        "keep_clear:\n  mover_path_margin_m: 0\n  leave_turn_rate_radps: 0\n"
+        "  leave_standoff_m: 0\n  leave_switch_s: 0\n  mover_memory_s: 0\n"
+        "  mover_reacquire_m: 0\n"}) {
     const auto o = controller_options(parse_ok(yaml), Mode::kNavigate);
     LocalPlanner lp;
     const auto r = lp.init(o.local_planner);

@@ -130,6 +130,17 @@ TEST(Config, CrossFieldRules) {
             "t.yaml:2: keep_clear.back_off_gap_m: must be below watch_gap_m");
   EXPECT_TRUE(parse("keep_clear:\n  back_off_speed_mps: 0.3\n").ok());
   EXPECT_FALSE(parse("keep_clear:\n  back_off_speed_mps: 0.31\n").ok());
+  // The ways out of a person's path, within the base's limits.
+  EXPECT_TRUE(parse("keep_clear:\n  leave_reverse_speed_mps: 0.3\n").ok());
+  EXPECT_EQ(error_of("keep_clear:\n  leave_reverse_speed_mps: 0.31\n"),
+            "t.yaml:2: keep_clear.leave_reverse_speed_mps: must be within "
+            "limits.max_reverse_speed_mps");
+  EXPECT_TRUE(parse("keep_clear:\n  leave_speed_mps: 1.0\n").ok());
+  EXPECT_FALSE(parse("keep_clear:\n  leave_speed_mps: 1.01\n").ok());
+  EXPECT_FALSE(parse("keep_clear:\n  mover_path_horizon_s: 0\n").ok());
+  EXPECT_TRUE(parse("keep_clear:\n  mover_memory_s: 0\n").ok());
+  EXPECT_FALSE(parse("keep_clear:\n  mover_memory_s: -0.1\n").ok());
+  EXPECT_FALSE(parse("keep_clear:\n  leave_mover_paths: 2\n").ok());
   EXPECT_TRUE(
       parse("keep_clear:\n  back_off_speed_mps: 0.35\nlimits:\n  max_reverse_speed_mps: 0.35\n")
           .ok());
