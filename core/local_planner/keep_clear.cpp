@@ -437,6 +437,8 @@ bool KeepClear::mover_paths(double now_s, const Pose2D& robot, const VelocityCom
         // Crossing under way (the decision to cross was taken outside, perhaps too late to
         // stop): it only has to stay clear; starting from a stop needs the time margin.
         const bool under_way = dir_r * v_now > std::max(0.1, 0.5 * v_req);
+        // (in_time() counts on the present speed where it is the higher: step_filter() keeps
+        // it on the way out.)
         if (in_time(dir_r, v_req, s_out, under_way ? 0.0 : tm)) {
           driving_out = true;
           if (id == 0) id = p.id;
@@ -448,7 +450,10 @@ bool KeepClear::mover_paths(double now_s, const Pose2D& robot, const VelocityCom
       double best_score = -kInf;
       bool found = false;
       for (const double dir : {1.0, -1.0}) {
-        const double v = dir > 0.0 ? o_.leave_speed_mps : o_.leave_reverse_speed_mps;
+        const double v_leave = dir > 0.0 ? o_.leave_speed_mps : o_.leave_reverse_speed_mps;
+        // Already driving out this way faster: not slower (slower is longer in the mover's
+        // way), while that speed's stop stays free; else at the leave speed.
+        double v = std::max(v_leave, dir * v_now);
         double side = 0.0;
         double s_out = 0.0;
         if (std::fabs(l) >= kMinLateral) {
@@ -458,10 +463,11 @@ bool KeepClear::mover_paths(double now_s, const Pose2D& robot, const VelocityCom
           side = p.lat_m >= 0.0 ? 1.0 : -1.0;  // the nearer edge, turning on the way
           s_out = (p.half_m - std::fabs(p.lat_m)) / kMinLateral;
         }
-        if (!way_out_free(c, robot, dir, std::min(s_out, o_.leave_check_max_m) + normal_stop_m(v),
-                          p)) {
-          continue;
+        const double s_check = std::min(s_out, o_.leave_check_max_m);
+        if (v > v_leave && !way_out_free(c, robot, dir, s_check + normal_stop_m(v), p)) {
+          v = v_leave;
         }
+        if (!way_out_free(c, robot, dir, s_check + normal_stop_m(v), p)) continue;
         const double along_b = p.along_m + dir * cl * s_out;
         const double t_arr = crossing_arrival_s(p, p.along_m, along_b);
         const double v0 = dir * v_now;
@@ -736,6 +742,8 @@ KeepClearOutput KeepClear::step_filter(double now_s, const Pose2D& robot,
       crossing = true;
     }
   }
+  // The request as the movers' paths leave it (see driving_out below).
+  VelocityCommand rq = req;
   if (o_.leave_mover_paths && !movers.empty()) {
     VelocityCommand leave;
     double cap = std::numeric_limits<double>::infinity();
@@ -766,6 +774,17 @@ KeepClearOutput KeepClear::step_filter(double now_s, const Pose2D& robot,
       out.path_speed_cap_mps = std::numeric_limits<double>::infinity();
       out.conflict_distance_m = std::numeric_limits<double>::infinity();
       crossing = true;
+      // Not slower than now on the way out: the band slows for the clearance the mover
+      // leaves, and slower, the robot stays longer in its way (the decision to drive out
+      // counted on this speed). Only while a stop from it straight on stays in free space
+      // and, forwards, within the band ahead (its end is the goal).
+      const double dir = rq.linear_mps >= 0.0 ? 1.0 : -1.0;
+      const double keep = dir * cur.linear_mps;
+      if (keep > dir * rq.linear_mps && stop_path_free(c, robot, dir, keep) &&
+          (dir < 0.0 || path_ahead.empty() || normal_stop_m(keep) <= band_length_m(path_ahead))) {
+        rq.linear_mps = dir * keep;
+        out.cmd.linear_mps = rq.linear_mps;
+      }
     } else if (stop_inside) {
       out.path_speed_cap_mps = watch_cap;
       out.conflict_distance_m = watch_conflict;
@@ -824,8 +843,8 @@ KeepClearOutput KeepClear::step_filter(double now_s, const Pose2D& robot,
     return std::fabs(along) >= o_.min_alignment && ahead > gap;
   };
   const bool yielding = approached_ && now_s - last_approach_s_ <= o_.hold_s;
-  const bool held = req.linear_mps == 0.0 && req.angular_radps == 0.0;
-  VelocityCommand want = req;
+  const bool held = rq.linear_mps == 0.0 && rq.angular_radps == 0.0;
+  VelocityCommand want = rq;
   bool backing = false;
   if (yielding) {
     // Whatever was asked, do not close in on the obstacle; back away when close.
@@ -836,7 +855,7 @@ KeepClearOutput KeepClear::step_filter(double now_s, const Pose2D& robot,
         (gap < o_.back_off_gap_m || (!crossing && out.time_to_contact_s < o_.back_off_time_s))) {
       out.state = KeepClearState::kBackingOff;
       // Already driving away faster than the back-off would: keep the band's command.
-      if (!(req.linear_mps * dir > o_.back_off_speed_mps)) {
+      if (!(rq.linear_mps * dir > o_.back_off_speed_mps)) {
         want = {dir * o_.back_off_speed_mps, 0.0};
         backing = true;
       }

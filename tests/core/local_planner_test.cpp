@@ -1579,7 +1579,8 @@ struct Walk {
   }
   [[nodiscard]] double half() const { return o.robot_radius_m + 0.25 + o.mover_path_margin_m; }
   /// One cycle; the robot follows the output exactly (the walker keeps walking).
-  KeepClearOutput step(const VelocityCommand& want, bool move_robot = true) {
+  KeepClearOutput step(const VelocityCommand& want, bool move_robot = true,
+                       std::span<const Bubble> ahead = {}) {
     t_s += kDt;
     walker.x_m += walker_v.x_m * kDt;
     walker.y_m += walker_v.y_m * kDt;
@@ -1595,7 +1596,7 @@ struct Walk {
         walker_seen ? std::span<const TrackedObstacle>(&m, 1) : std::span<const TrackedObstacle>{};
     const std::span<const TrackedObstacle> movers =
         walker_seen && walker_moving ? tracks : std::span<const TrackedObstacle>{};
-    const KeepClearOutput out = kc.step(t_s, robot, want, cur, map, kDt, {}, movers, tracks);
+    const KeepClearOutput out = kc.step(t_s, robot, want, cur, map, kDt, ahead, movers, tracks);
     if (move_robot) {
       cur = out.cmd;
       robot.x_m += cur.linear_mps * std::cos(robot.yaw_rad) * kDt;
@@ -1686,6 +1687,59 @@ TEST(KeepClearMoverPath, DrivingOutInTimePassesTheBandsCommandOnBothSidesOfTheMa
   w.cur = {0.6, 0.0};
   w.walker.x_m = -2.1 - 0.8 * mover_path::Walk::kDt;
   EXPECT_NE(w.step({0.6, 0.0}, false).state, KeepClearState::kLeavingPath);
+}
+
+TEST(KeepClearMoverPath, DrivingOutUnderWayKeepsItsSpeedWhileItsStopIsFree) {
+  // On the line at 0.9 m/s northwards, the walker 2 m away: out in time. The band slows to
+  // 0.5 (the clearance the walker leaves); the filter keeps 0.9, slower is longer in the
+  // walker's way — while a stop from 0.9 (0.9 * 0.15 + 0.9^2 / 2 = 0.54 m) straight on stays
+  // in free space and within the band ahead.
+  auto command = [](double disc_gap_m, double band_m) {
+    mover_path::Walk w;
+    w.cur = {0.9, 0.0};
+    w.walker.x_m = -2.0 - 0.8 * mover_path::Walk::kDt;
+    if (disc_gap_m >= 0.0) {  // a table leg ahead, this far from the footprint
+      w.map.radius_m = 0.1;
+      w.map.centre = {0.0, w.o.robot_radius_m + disc_gap_m + 0.1};
+    }
+    const std::array<Bubble, 2> ahead{Bubble{{0.0, 0.0}, 1.0}, Bubble{{0.0, band_m}, 1.0}};
+    const KeepClearOutput out =
+        w.step({0.5, 0.0}, false,
+               band_m >= 0.0 ? std::span<const Bubble>(ahead) : std::span<const Bubble>{});
+    EXPECT_NE(out.state, KeepClearState::kLeavingPath) << disc_gap_m << " " << band_m;
+    return out.cmd.linear_mps;
+  };
+  EXPECT_DOUBLE_EQ(command(-1.0, -1.0), 0.9);
+  EXPECT_DOUBLE_EQ(command(0.62, -1.0), 0.9);  // the stop ends 0.06 m short of the leg
+  EXPECT_DOUBLE_EQ(command(0.5, -1.0), 0.5);   // it would end on it
+  EXPECT_DOUBLE_EQ(command(-1.0, 0.6), 0.9);
+  EXPECT_DOUBLE_EQ(command(-1.0, 0.5), 0.5);  // the band (the goal) ends inside the stop
+}
+
+TEST(KeepClearMoverPath, LeavingForwardsUnderWayIsNotSlowerThanNow) {
+  // 0.1 m north of the line at 0.9 m/s, the walker 0.1 s from the strip's half-width: even at 0.9
+  // the band's way out is not in time, so the filter leaves — forwards, at the 0.9 it has
+  // rather than braking to leave_speed_mps (0.6), while a stop from 0.9 beyond the strip's
+  // edge (0.62 + 0.54 m) stays free; with a table leg 0.98 m ahead it only is from 0.6
+  // (0.62 + 0.27 m), and the filter brakes towards that.
+  for (const bool leg : {false, true}) {
+    mover_path::Walk w;
+    w.robot.y_m = 0.1;
+    w.cur = {0.9, 0.0};
+    w.walker.x_m = -(w.half() + 0.8 * 0.1) - 0.8 * mover_path::Walk::kDt;
+    if (leg) {
+      w.map.radius_m = 0.1;
+      w.map.centre = {0.0, 0.1 + 0.98 + w.o.robot_radius_m + w.o.stop_path_gap_m + 0.1};
+    }
+    const KeepClearOutput out = w.step({0.9, 0.0}, false);
+    ASSERT_EQ(out.state, KeepClearState::kLeavingPath) << leg;
+    if (leg) {
+      EXPECT_LT(out.cmd.linear_mps, 0.9) << leg;
+      EXPECT_GT(out.cmd.linear_mps, 0.6) << "braking at the base's limit, not a jump";
+    } else {
+      EXPECT_DOUBLE_EQ(out.cmd.linear_mps, 0.9) << leg;
+    }
+  }
 }
 
 TEST(KeepClearMoverPath, OutsideItDoesNotDriveIntoTheStripUnlessItCrossesInTime) {
