@@ -415,7 +415,9 @@ bool KeepClear::mover_paths(double now_s, const Pose2D& robot, const VelocityCom
       const double t_acc = (vm - u0) / o_.accel_mps2;
       const double ahead = p.speed_mps * margin_s;
       constexpr double kStep = 0.05;
-      for (double t = 0.0; t <= o_.mover_path_horizon_s; t += kStep) {
+      const int steps = static_cast<int>(o_.mover_path_horizon_s / kStep + 1e-9);
+      for (int k = 0; k <= steps; ++k) {
+        const double t = k * kStep;
         const double tau = std::max(0.0, t - t_brake);
         const double s_t =
             tau <= t_acc ? u0 * tau + 0.5 * o_.accel_mps2 * tau * tau
