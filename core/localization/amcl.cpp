@@ -88,6 +88,14 @@ Expected<void> Amcl::init(const maps::OccupancyGrid& map, const AmclOptions& o) 
   if (!(o.min_effective_sample_fraction > 0.0 && o.min_effective_sample_fraction <= 1.0)) {
     return bad("min_effective_sample_fraction must be in (0, 1]");
   }
+  if (!(o.jump_gate_xy_m >= 0.0) || !std::isfinite(o.jump_gate_xy_m) ||
+      !(o.jump_gate_yaw_rad > 0.0) || !std::isfinite(o.jump_gate_yaw_rad)) {
+    return bad("jump_gate_xy_m must be finite and >= 0, jump_gate_yaw_rad finite and > 0");
+  }
+  if (o.jump_confirm_updates < 1) return bad("jump_confirm_updates must be at least 1");
+  if (!(o.jump_keep_fraction >= 0.0 && o.jump_keep_fraction <= 1.0)) {
+    return bad("jump_keep_fraction must be in [0, 1]");
+  }
   LikelihoodFieldOptions lo = o.laser;
   lo.table =
       o.combination == BeamCombination::kProduct ? LikelihoodTable::kLog : LikelihoodTable::kLinear;
@@ -117,6 +125,8 @@ Expected<void> Amcl::init(const maps::OccupancyGrid& map, const AmclOptions& o) 
   initialized_ = false;
   estimate_ = AmclEstimate{};
   updates_ = 0;
+  jumps_rejected_ = 0;
+  relocalizations_ = 0;
   return {};
 }
 
@@ -127,6 +137,8 @@ void Amcl::reset_filter_state() noexcept {
   have_averages_ = false;
   updates_since_resample_ = 0;
   bad_updates_ = 0;
+  tracking_ = false;  // a new prior: nothing to be continuous with until it converges
+  far_streak_ = 0;
 }
 
 void Amcl::set_pose(const Pose2D& pose, const Eigen::Matrix3d& covariance) noexcept {
@@ -460,6 +472,58 @@ int Amcl::resample(double p_random) noexcept {
   return n_out;
 }
 
+void Amcl::resample_disputed() noexcept {
+  // The kept share from the particles within the gate of the prediction (by their weights, or
+  // evenly if the scan left them none), loglik_ serving as scratch for those weights.
+  const int n_keep = static_cast<int>(std::lround(o_.jump_keep_fraction * n_));
+  int j = 0;
+  if (n_keep > 0 && disputed_kept_ > 0) {
+    double sum = 0.0;
+    for (int i = 0; i < n_; ++i) {
+      const auto ui = static_cast<std::size_t>(i);
+      loglik_[ui] = near_prediction(poses_[ui], disputed_pred_) ? weights_[ui] : 0.0;
+      sum += loglik_[ui];
+    }
+    for (int i = 0; i < n_; ++i) {
+      const auto ui = static_cast<std::size_t>(i);
+      if (sum > 0.0) {
+        loglik_[ui] /= sum;
+      } else {
+        loglik_[ui] = near_prediction(poses_[ui], disputed_pred_) ? 1.0 / disputed_kept_ : 0.0;
+      }
+    }
+    systematic_counts(loglik_.data(), n_, n_keep, rng_.uniform(), counts_.data());
+    for (int i = 0; i < n_; ++i) {
+      for (int c = counts_[static_cast<std::size_t>(i)]; c > 0; --c) {
+        poses_next_[static_cast<std::size_t>(j++)] = poses_[static_cast<std::size_t>(i)];
+      }
+    }
+  } else if (n_keep > 0) {
+    // No particle is left there: re-seed the tracked pose around the prediction, with the
+    // spread the estimate had.
+    const auto& c = estimate_.covariance;
+    const double sx = std::sqrt(std::max(0.0, c(0, 0)));
+    const double sy = std::sqrt(std::max(0.0, c(1, 1)));
+    const double st = std::sqrt(std::max(0.0, c(2, 2)));
+    for (; j < n_keep; ++j) {
+      const double gx = rng_.gaussian(sx);
+      const double gy = rng_.gaussian(sy);
+      const double gt = rng_.gaussian(st);
+      poses_next_[static_cast<std::size_t>(j)] = {disputed_pred_.x_m + gx,
+                                                  disputed_pred_.y_m + gy,
+                                                  normalize_angle(disputed_pred_.yaw_rad + gt)};
+    }
+  }
+  systematic_counts(weights_.data(), n_, n_ - j, rng_.uniform(), counts_.data());
+  for (int i = 0; i < n_; ++i) {
+    for (int c = counts_[static_cast<std::size_t>(i)]; c > 0; --c) {
+      poses_next_[static_cast<std::size_t>(j++)] = poses_[static_cast<std::size_t>(i)];
+    }
+  }
+  poses_.swap(poses_next_);
+  for (int i = 0; i < n_; ++i) weights_[static_cast<std::size_t>(i)] = 1.0 / n_;
+}
+
 double Amcl::match_fraction(const Pose2D& pose, int beams) const noexcept {
   if (beams <= 0) return 0.0;
   const float threshold = field_.value_for_distance(o_.match_distance_m);
@@ -478,7 +542,59 @@ double Amcl::match_fraction(const Pose2D& pose, int beams) const noexcept {
   return static_cast<double>(hits) / beams;
 }
 
-void Amcl::compute_estimate(int beams) noexcept {
+bool Amcl::near_prediction(const Pose2D& p, const Pose2D& predicted) const noexcept {
+  const double dx = p.x_m - predicted.x_m;
+  const double dy = p.y_m - predicted.y_m;
+  return dx * dx + dy * dy <= o_.jump_gate_xy_m * o_.jump_gate_xy_m &&
+         std::fabs(yaw_diff(p.yaw_rad, predicted.yaw_rad)) <= o_.jump_gate_yaw_rad;
+}
+
+bool Amcl::cluster_stats(int root, const Pose2D* predicted, Pose2D& mean,
+                         Eigen::Matrix3d& cov) const noexcept {
+  // The particles of cluster `root` (bin_of_ holds each particle's root), or with root < 0
+  // those within the gate of `predicted`.
+  auto member = [&](int i) {
+    const auto ui = static_cast<std::size_t>(i);
+    return root >= 0 ? bin_of_[ui] == root : near_prediction(poses_[ui], *predicted);
+  };
+  // Weighted mean; the yaw as the mean offset from the set's heaviest particle (exact while
+  // the set spans less than half a turn, and free of a sin/cos per particle).
+  int ref = -1;
+  for (int i = 0; i < n_; ++i) {
+    if (member(i) && (ref < 0 || weights_[static_cast<std::size_t>(i)] >
+                                     weights_[static_cast<std::size_t>(ref)])) {
+      ref = i;
+    }
+  }
+  if (ref < 0) return false;
+  const double ref_yaw = poses_[static_cast<std::size_t>(ref)].yaw_rad;
+  double sw = 0.0;
+  double sx = 0.0;
+  double sy = 0.0;
+  double st = 0.0;
+  for (int i = 0; i < n_; ++i) {
+    if (!member(i)) continue;
+    const auto& p = poses_[static_cast<std::size_t>(i)];
+    const double wi = weights_[static_cast<std::size_t>(i)];
+    sw += wi;
+    sx += wi * p.x_m;
+    sy += wi * p.y_m;
+    st += wi * yaw_diff(p.yaw_rad, ref_yaw);
+  }
+  if (!(sw > 0.0)) return false;
+  mean = {sx / sw, sy / sw, normalize_angle(ref_yaw + st / sw)};
+  cov = Eigen::Matrix3d::Zero();
+  for (int i = 0; i < n_; ++i) {
+    if (!member(i)) continue;
+    const auto& p = poses_[static_cast<std::size_t>(i)];
+    const Eigen::Vector3d d(p.x_m - mean.x_m, p.y_m - mean.y_m, yaw_diff(p.yaw_rad, mean.yaw_rad));
+    cov += weights_[static_cast<std::size_t>(i)] * (d * d.transpose());
+  }
+  cov /= sw;
+  return true;
+}
+
+int Amcl::compute_estimate(int beams, const Pose2D& odom) noexcept {
   // Bins of the particles, then connected components of adjacent occupied bins.
   bins_.clear();
   for (int i = 0; i < n_; ++i) {
@@ -544,47 +660,57 @@ void Amcl::compute_estimate(int beams) noexcept {
       best = b;
     }
   }
-  if (best < 0) return;
-
-  // Weighted mean; the yaw as the mean offset from the cluster's heaviest particle (exact
-  // while the cluster spans less than half a turn, and free of a sin/cos per particle).
-  int ref = -1;
+  if (best < 0) return 0;
   for (int i = 0; i < n_; ++i) {
     const auto ui = static_cast<std::size_t>(i);
     bin_of_[ui] = root(bin_of_[ui]);
-    if (bin_of_[ui] == best &&
-        (ref < 0 || weights_[ui] > weights_[static_cast<std::size_t>(ref)])) {
-      ref = i;
+  }
+  Pose2D mean;
+  Eigen::Matrix3d cov;
+  if (!cluster_stats(best, nullptr, mean, cov)) return 0;
+
+  // Continuity gate (see AmclOptions::jump_gate_xy_m).
+  int verdict = 0;
+  double chosen_w = best_w;
+  if (tracking_ && beams > 0 && o_.jump_gate_xy_m > 0.0) {
+    const Pose2D predicted = compose(estimate_.pose, between(estimate_.odom, odom));
+    if (!near_prediction(mean, predicted)) {
+      // The tracked hypothesis: the particles within the gate of the prediction, whichever
+      // clusters they belong to (the far weight may sit in the same connected cluster).
+      Pose2D t_mean = predicted;
+      Eigen::Matrix3d t_cov = estimate_.covariance;  // none left there: dead reckoning
+      double t_w = 0.0;
+      disputed_kept_ = 0;
+      for (int i = 0; i < n_; ++i) {
+        const auto ui = static_cast<std::size_t>(i);
+        if (near_prediction(poses_[ui], predicted)) {
+          t_w += weights_[ui];
+          ++disputed_kept_;
+        }
+      }
+      if (t_w > 0.0) (void)cluster_stats(-1, &predicted, t_mean, t_cov);
+      const bool tracked_matches = match_fraction(t_mean, beams) >= o_.lost_match_fraction;
+      ++far_streak_;
+      if (!tracked_matches || far_streak_ >= o_.jump_confirm_updates) {
+        verdict = 2;  // a kidnap, or a far hypothesis that has held: follow it
+        far_streak_ = 0;
+        ++relocalizations_;
+      } else {
+        verdict = 1;
+        ++jumps_rejected_;
+        disputed_pred_ = predicted;
+        mean = t_mean;
+        cov = t_cov;
+        chosen_w = t_w;
+      }
+    } else {
+      far_streak_ = 0;
     }
   }
-  const double ref_yaw = poses_[static_cast<std::size_t>(ref)].yaw_rad;
-  double sw = 0.0;
-  double sx = 0.0;
-  double sy = 0.0;
-  double st = 0.0;
-  for (int i = 0; i < n_; ++i) {
-    if (bin_of_[static_cast<std::size_t>(i)] != best) continue;
-    const auto& p = poses_[static_cast<std::size_t>(i)];
-    const double wi = weights_[static_cast<std::size_t>(i)];
-    sw += wi;
-    sx += wi * p.x_m;
-    sy += wi * p.y_m;
-    st += wi * yaw_diff(p.yaw_rad, ref_yaw);
-  }
-  if (!(sw > 0.0)) return;
-  Pose2D mean{sx / sw, sy / sw, normalize_angle(ref_yaw + st / sw)};
-  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-  for (int i = 0; i < n_; ++i) {
-    if (bin_of_[static_cast<std::size_t>(i)] != best) continue;
-    const auto& p = poses_[static_cast<std::size_t>(i)];
-    const Eigen::Vector3d d(p.x_m - mean.x_m, p.y_m - mean.y_m, yaw_diff(p.yaw_rad, mean.yaw_rad));
-    cov += weights_[static_cast<std::size_t>(i)] * (d * d.transpose());
-  }
-  cov /= sw;
 
   estimate_.pose = mean;
   estimate_.covariance = cov;
-  estimate_.cluster_weight = best_w;
+  estimate_.cluster_weight = chosen_w;
   estimate_.clusters = clusters;
   if (beams > 0) {
     estimate_.match_fraction = match_fraction(mean, beams);
@@ -594,12 +720,16 @@ void Amcl::compute_estimate(int beams) noexcept {
   const double sigma_yaw = std::sqrt(cov(2, 2));
   if (bad_updates_ >= o_.lost_after_updates) {
     estimate_.health = LocalizationHealth::kLost;
-  } else if (sigma_xy > o_.localized_max_sigma_xy_m || sigma_yaw > o_.localized_max_sigma_yaw_rad ||
-             best_w < 0.5) {
+    tracking_ = false;  // nothing left to be continuous with: let the recovery take any cluster
+    far_streak_ = 0;
+  } else if (verdict == 1 || sigma_xy > o_.localized_max_sigma_xy_m ||
+             sigma_yaw > o_.localized_max_sigma_yaw_rad || chosen_w < 0.5) {
     estimate_.health = LocalizationHealth::kUncertain;
   } else {
     estimate_.health = LocalizationHealth::kLocalized;
+    tracking_ = true;
   }
+  return verdict;
 }
 
 AmclUpdateResult Amcl::update(const Pose2D& odom, const LaserScan& scan, bool force) noexcept {
@@ -641,17 +771,27 @@ AmclUpdateResult Amcl::update(const Pose2D& odom, const LaserScan& scan, double 
   ++updates_;
   r.beams_used = beams;
   if (beams == 0) {
-    compute_estimate(0);
+    compute_estimate(0, odom);
     estimate_.odom = odom;
     r.status = AmclUpdateStatus::kNoUsableBeams;
     return r;
   }
   update_recovery_averages(sensor_update(beams, range_max, r.temper));
-  compute_estimate(beams);
+  const int verdict = compute_estimate(beams, odom);
+  r.jump_rejected = verdict == 1;
+  r.relocalized = verdict == 2;
   estimate_.odom = odom;
   // Resample on schedule, and right after a tempered update: the scan said much more than
   // the cloud's spread allows, and waiting would compound the weights below the ESS target.
-  if (++updates_since_resample_ >= o_.resample_interval || r.temper < 1.0) {
+  // While a far cluster disputes the tracked one, a plain resampling would hand most of the
+  // tracked cluster's particles to a hypothesis the gate has not accepted (and draw random
+  // ones): see AmclOptions::jump_keep_fraction.
+  ++updates_since_resample_;
+  if (r.jump_rejected) {
+    resample_disputed();
+    updates_since_resample_ = 0;
+    r.resampled = true;
+  } else if (updates_since_resample_ >= o_.resample_interval || r.temper < 1.0) {
     r.random_fraction = random_fraction();
     if (estimate_.health == LocalizationHealth::kLost) {
       r.random_fraction = std::max(r.random_fraction, o_.lost_random_fraction);

@@ -10,7 +10,10 @@
 //   - update gating: the filter runs only after update_min_d_m or update_min_a_rad of travel,
 //   - global localization (particles uniform over free space),
 //   - the pose estimate and covariance of the heaviest particle cluster, with a health verdict
-//     (localized, uncertain, lost) that the navigator uses for its rotation recovery.
+//     (localized, uncertain, lost) that the navigator uses for its rotation recovery,
+//   - a continuity gate on that estimate: once localized, a heaviest cluster far from where
+//     odometry carries the previous estimate is followed only after it has stayed the heaviest
+//     for several updates, or at once if the tracked estimate no longer explains the scan.
 // All memory is sized by init() from the options; update() and everything else marked
 // "Real-time safe" allocate nothing, take no lock, never throw and never log.
 
@@ -85,6 +88,22 @@ struct AmclOptions {
   double lost_random_fraction = 0.2;
   double localized_max_sigma_xy_m = 0.5;      ///< larger position spread: kUncertain
   double localized_max_sigma_yaw_rad = 0.35;  ///< larger heading spread: kUncertain
+  // Continuity gate. A handful of particles (random ones, or the survivors of a mirrored
+  // hypothesis in a symmetric room) can outweigh the tracked cluster for an update or two when
+  // a person hides part of the scan; the heaviest cluster is then metres away, a pose the base
+  // cannot have reached. While tracking (since the last kLocalized verdict), the reported
+  // cluster is the one at the odometry prediction of the previous estimate; a far cluster
+  // replaces it only after jump_confirm_updates consecutive updates as the heaviest (a
+  // relocalization, counted and flagged in the result), or at once when the tracked pose's
+  // match fraction is below lost_match_fraction (a kidnap). While the two disagree the
+  // estimate is kUncertain and each update resamples jump_keep_fraction of the set from the
+  // tracked cluster (from the prediction if none is left) and the rest from all weights, with
+  // no random particles: every disputed update is a fresh contest, not a compounded one.
+  /// A cluster whose mean is farther than this from the prediction is a jump (0: gate off).
+  double jump_gate_xy_m = 0.5;
+  double jump_gate_yaw_rad = 0.5;  ///< ... or whose heading differs by more than this
+  int jump_confirm_updates = 3;    ///< updates a far cluster must stay heaviest to be followed
+  double jump_keep_fraction = 0.5;  ///< share of a disputed resampling kept on the tracked pose
 };
 
 enum class LocalizationHealth {
@@ -110,6 +129,11 @@ struct AmclUpdateResult {
   int beams_used = 0;
   double random_fraction = 0;  ///< share of particles drawn at random at this resampling
   double temper = 1.0;         ///< kProduct: exponent β the likelihoods were raised to
+  /// The heaviest cluster was far from the tracked estimate and was not followed (yet).
+  bool jump_rejected = false;
+  /// The estimate moved to a far cluster (confirmed, or the tracked pose stopped matching):
+  /// a relocalization the consumer must treat as one.
+  bool relocalized = false;
 };
 
 struct AmclEstimate {
@@ -168,6 +192,10 @@ class Amcl {
   [[nodiscard]] double log_w_fast() const noexcept { return log_w_fast_; }
   /// Filter updates since init.
   [[nodiscard]] std::int64_t updates() const noexcept { return updates_; }
+  /// Updates whose heaviest cluster the continuity gate did not follow, and the jumps it
+  /// accepted (AmclUpdateResult::jump_rejected, ::relocalized), since init.
+  [[nodiscard]] std::int64_t jumps_rejected() const noexcept { return jumps_rejected_; }
+  [[nodiscard]] std::int64_t relocalizations() const noexcept { return relocalizations_; }
 
  private:
   int prepare_beams(const LaserScan& scan, double pitch_rad, double roll_rad,
@@ -178,7 +206,12 @@ class Amcl {
   void update_recovery_averages(double log_w_avg) noexcept;
   double random_fraction() const noexcept;
   int resample(double p_random) noexcept;
-  void compute_estimate(int beams) noexcept;
+  void resample_disputed() noexcept;
+  // Returns the gate's verdict: 0 followed the heaviest cluster, 1 rejected a jump, 2 took one.
+  int compute_estimate(int beams, const Pose2D& odom) noexcept;
+  bool cluster_stats(int root, const Pose2D* predicted, Pose2D& mean,
+                     Eigen::Matrix3d& cov) const noexcept;
+  [[nodiscard]] bool near_prediction(const Pose2D& p, const Pose2D& predicted) const noexcept;
   double match_fraction(const Pose2D& pose, int beams) const noexcept;
   void reset_filter_state() noexcept;
 
@@ -219,6 +252,12 @@ class Amcl {
   double log_w_slow_ = 0.0;
   double log_w_fast_ = 0.0;
   int bad_updates_ = 0;
+  bool tracking_ = false;  // the gate is armed: localized since the last reset or loss
+  int far_streak_ = 0;     // consecutive updates a far cluster was the heaviest
+  Pose2D disputed_pred_;    // the prediction a rejected update was gated against
+  int disputed_kept_ = 0;   // ... and how many particles were within the gate of it
+  std::int64_t jumps_rejected_ = 0;
+  std::int64_t relocalizations_ = 0;
   AmclEstimate estimate_;
 };
 

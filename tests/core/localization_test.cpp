@@ -600,6 +600,173 @@ TEST(LocalizationAmcl, ClustersPickTheHeavierOfTwoHypotheses) {
   EXPECT_GT(amcl.estimate().cluster_weight, 0.9);
 }
 
+// The continuity gate on a synthetic two-hypothesis room: the robot at `truth`, a second
+// cloud at `far` (3.9 m away, the heading turned by 2 rad), and scans in which a "person"
+// hides part of the view: every beam i with i % 5 < far_share5 is the one the robot would see
+// from `far`, the others are the true ones. With 3 in 5 the far pose explains more beams, yet
+// the true pose still matches over a third of them: what a person beside the robot did to
+// the scan in the mapped café (issue 9).
+struct TwoHypotheses {
+  maps::OccupancyGrid map = make_room();
+  Pose2D truth{3.0, 4.0, 0.3};
+  Pose2D far{6.0, 6.5, -1.7};
+  Rng rng{3};
+
+  AmclOptions options() const {
+    auto o = room_options();
+    o.min_particles = o.max_particles = 1000;
+    return o;
+  }
+  // Converged on the truth (kLocalized, so the gate is armed), then split(): every other
+  // particle moved to the far pose.
+  void start(Amcl& amcl) {
+    amcl.set_pose(truth, Eigen::Vector3d(0.001, 0.001, 0.0005).asDiagonal());
+    LaserScan scan;
+    for (int i = 0; i < 3; ++i) {
+      simulate_scan(map, truth, scan, rng);
+      amcl.update({}, scan, true);
+    }
+    ASSERT_EQ(amcl.estimate().health, LocalizationHealth::kLocalized);
+    split(amcl);
+  }
+  void split(Amcl& amcl) const {
+    auto* ps = const_cast<Pose2D*>(amcl.particles());
+    for (int i = 0; i < amcl.particle_count(); i += 2) {
+      const Pose2D d = between(truth, ps[i]);
+      ps[i] = compose(far, d);
+    }
+  }
+  void scan(LaserScan& out, int far_share5) {
+    LaserScan a;
+    LaserScan b;
+    simulate_scan(map, truth, a, rng);
+    simulate_scan(map, far, b, rng);
+    out = a;
+    for (int i = 0; i < a.count; ++i) {
+      if (i % 5 < far_share5) {
+        const auto ui = static_cast<std::size_t>(i);
+        out.ranges_m[ui] = b.ranges_m[ui];
+      }
+    }
+  }
+};
+
+TEST(LocalizationAmcl, ContinuityGateHoldsTheTrackedPoseUntilAFarClusterHoldsForConfirmUpdates) {
+  TwoHypotheses room;
+  LaserScan scan;
+  // Without the gate (the behaviour before it), the first disputed scan moves the estimate to
+  // the far cloud: the jump the gate exists for.
+  {
+    Amcl amcl;
+    auto o = room.options();
+    o.jump_gate_xy_m = 0.0;
+    ASSERT_TRUE(amcl.init(room.map, o).ok());
+    room.start(amcl);
+    room.scan(scan, 3);
+    const auto r = amcl.update({}, scan, true);
+    EXPECT_FALSE(r.jump_rejected);
+    EXPECT_LT(position_error(amcl.estimate().pose, room.far), 0.1);
+  }
+  Amcl amcl;
+  auto o = room.options();
+  ASSERT_EQ(o.jump_confirm_updates, 3);
+  ASSERT_TRUE(amcl.init(room.map, o).ok());
+  room.start(amcl);
+  // Updates 1 and 2 of the dispute (below jump_confirm_updates): the far cluster is the
+  // heaviest, the estimate stays at the truth, flagged uncertain; the tracked cluster keeps
+  // jump_keep_fraction of the particles.
+  for (int k = 1; k <= 2; ++k) {
+    room.scan(scan, 3);
+    const auto r = amcl.update({}, scan, true);
+    EXPECT_TRUE(r.jump_rejected) << k;
+    EXPECT_FALSE(r.relocalized) << k;
+    EXPECT_EQ(r.random_fraction, 0.0);
+    EXPECT_LT(position_error(amcl.estimate().pose, room.truth), 0.1) << k;
+    EXPECT_EQ(amcl.estimate().health, LocalizationHealth::kUncertain) << k;
+    int near_truth = 0;
+    for (int i = 0; i < amcl.particle_count(); ++i) {
+      near_truth += position_error(amcl.particles()[i], room.truth) < 0.3 ? 1 : 0;
+    }
+    EXPECT_GE(near_truth, amcl.particle_count() / 2) << k;
+    EXPECT_EQ(amcl.jumps_rejected(), k);
+  }
+  // The third consecutive update (at jump_confirm_updates): followed, and said so.
+  room.scan(scan, 3);
+  const auto r = amcl.update({}, scan, true);
+  EXPECT_FALSE(r.jump_rejected);
+  EXPECT_TRUE(r.relocalized);
+  EXPECT_LT(position_error(amcl.estimate().pose, room.far), 0.1);
+  EXPECT_EQ(amcl.relocalizations(), 1);
+}
+
+TEST(LocalizationAmcl, ContinuityGateForgetsADisputeTheTrackedPoseWins) {
+  TwoHypotheses room;
+  Amcl amcl;
+  ASSERT_TRUE(amcl.init(room.map, room.options()).ok());
+  room.start(amcl);
+  LaserScan scan;
+  // Two disputed updates, two clear ones (the person has passed; the far cloud fades and is
+  // resampled away), a new far cloud and two disputed updates again: the streak restarted,
+  // so none of them is followed.
+  int k = 0;
+  for (const int share : {3, 3, 0, 0, 3, 3}) {
+    if (k++ == 4) room.split(amcl);
+    room.scan(scan, share);
+    const auto r = amcl.update({}, scan, true);
+    EXPECT_FALSE(r.relocalized) << k;
+    EXPECT_EQ(r.jump_rejected, share == 3) << k;
+    EXPECT_LT(position_error(amcl.estimate().pose, room.truth), 0.1) << k;
+  }
+  EXPECT_EQ(amcl.jumps_rejected(), 4);
+  EXPECT_EQ(amcl.relocalizations(), 0);
+  room.scan(scan, 0);
+  amcl.update({}, scan, true);
+  EXPECT_EQ(amcl.estimate().health, LocalizationHealth::kLocalized);
+}
+
+TEST(LocalizationAmcl, ContinuityGateFollowsAtOnceWhenTheTrackedPoseStopsMatching) {
+  // A kidnap: every beam is the far pose's, the true pose matches almost none (below
+  // lost_match_fraction): the far cluster is taken on the first update.
+  TwoHypotheses room;
+  Amcl amcl;
+  ASSERT_TRUE(amcl.init(room.map, room.options()).ok());
+  room.start(amcl);
+  LaserScan scan;
+  room.scan(scan, 5);
+  const auto r = amcl.update({}, scan, true);
+  EXPECT_TRUE(r.relocalized);
+  EXPECT_FALSE(r.jump_rejected);
+  EXPECT_LT(position_error(amcl.estimate().pose, room.far), 0.1);
+}
+
+TEST(LocalizationAmcl, ContinuityGateLetsACorrectionInsideTheGatePass) {
+  // Both sides of jump_gate_xy_m: the second cloud 0.35 m from the truth (inside the 0.5 m
+  // gate) is followed on the first update; the same cloud with a 0.2 m gate is held.
+  for (const double gate_m : {0.5, 0.2}) {
+    TwoHypotheses room;
+    room.far = {room.truth.x_m + 0.35, room.truth.y_m, room.truth.yaw_rad};
+    Amcl amcl;
+    auto o = room.options();
+    o.jump_gate_xy_m = gate_m;
+    // The two clouds share a connected cluster here (0.5 m bins): the tracked pose is what
+    // lies within the gate of the prediction, not a whole cluster.
+    o.lost_match_fraction = 0.05;  // not the kidnap rule: the distance gate alone
+    ASSERT_TRUE(amcl.init(room.map, o).ok());
+    room.start(amcl);
+    LaserScan scan;
+    room.scan(scan, 5);
+    const auto r = amcl.update({}, scan, true);
+    if (gate_m > 0.35) {
+      EXPECT_FALSE(r.jump_rejected);
+      EXPECT_FALSE(r.relocalized);
+      EXPECT_LT(position_error(amcl.estimate().pose, room.far), 0.05);
+    } else {
+      EXPECT_TRUE(r.jump_rejected);
+      EXPECT_LT(position_error(amcl.estimate().pose, room.truth), 0.1);
+    }
+  }
+}
+
 TEST(LocalizationAmcl, GlobalLocalizationConvergesInTheRoom) {
   const auto map = make_room();
   const auto truth = room_route();
@@ -751,6 +918,26 @@ TEST(LocalizationAmcl, RejectsBadOptionsNamingTheField) {
   r = amcl.init(map, o);
   ASSERT_FALSE(r.ok());
   EXPECT_NE(r.error().find("sigma_hit_m"), std::string::npos);
+  o = room_options();
+  o.jump_gate_xy_m = -0.1;
+  r = amcl.init(map, o);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("jump_gate_xy_m"), std::string::npos);
+  o.jump_gate_xy_m = 0.0;  // off
+  EXPECT_TRUE(amcl.init(map, o).ok());
+  o = room_options();
+  o.jump_gate_yaw_rad = 0.0;
+  EXPECT_FALSE(amcl.init(map, o).ok());
+  o = room_options();
+  o.jump_confirm_updates = 0;
+  r = amcl.init(map, o);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("jump_confirm_updates"), std::string::npos);
+  o = room_options();
+  o.jump_keep_fraction = 1.01;
+  r = amcl.init(map, o);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("jump_keep_fraction"), std::string::npos);
 }
 
 TEST(LocalizationAmcl, PoseBetweenUpdatesFollowsOdometry) {
