@@ -689,9 +689,14 @@ int Amcl::compute_estimate(int beams, const Pose2D& odom) noexcept {
         }
       }
       if (t_w > 0.0) (void)cluster_stats(-1, &predicted, t_mean, t_cov);
-      const bool tracked_matches = match_fraction(t_mean, beams) >= o_.lost_match_fraction;
-      ++far_streak_;
-      if (!tracked_matches || far_streak_ >= o_.jump_confirm_updates) {
+      const double match_tracked = match_fraction(t_mean, beams);
+      // A far cluster counts towards a jump only while its pose explains the scan at least as
+      // well as the tracked one. The heavier one may be no place at all: random particles
+      // spread over the map join into one cluster whose mean lies between them (the café,
+      // issue 9: 0.68 of the weight, a mean matching 0.33 of the beams against 0.60 at the
+      // tracked pose).
+      far_streak_ = match_fraction(mean, beams) >= match_tracked ? far_streak_ + 1 : 0;
+      if (match_tracked < o_.lost_match_fraction || far_streak_ >= o_.jump_confirm_updates) {
         verdict = 2;  // a kidnap, or a far hypothesis that has held: follow it
         far_streak_ = 0;
         ++relocalizations_;

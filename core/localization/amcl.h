@@ -88,14 +88,15 @@ struct AmclOptions {
   double lost_random_fraction = 0.2;
   double localized_max_sigma_xy_m = 0.5;      ///< larger position spread: kUncertain
   double localized_max_sigma_yaw_rad = 0.35;  ///< larger heading spread: kUncertain
-  // Continuity gate. A handful of particles (random ones, or the survivors of a mirrored
-  // hypothesis in a symmetric room) can outweigh the tracked cluster for an update or two when
-  // a person hides part of the scan; the heaviest cluster is then metres away, a pose the base
-  // cannot have reached. While tracking (since the last kLocalized verdict), the reported
-  // cluster is the one at the odometry prediction of the previous estimate; a far cluster
-  // replaces it only after jump_confirm_updates consecutive updates as the heaviest (a
-  // relocalization, counted and flagged in the result), or at once when the tracked pose's
-  // match fraction is below lost_match_fraction (a kidnap). While the two disagree the
+  // Continuity gate. When a person hides part of the scan, other particles (random ones
+  // spread over the map and joined into one wide cluster, or a mirrored hypothesis in a
+  // symmetric room) can outweigh the tracked cluster for a few updates; the heaviest cluster
+  // is then metres away, a pose the base cannot have reached. While tracking (since the last kLocalized verdict), the reported
+  // pose is what lies within the gate of the odometry prediction of the previous estimate; a
+  // far cluster replaces it only after jump_confirm_updates consecutive updates as the
+  // heaviest with a pose that matches the scan at least as well (a relocalization, counted and
+  // flagged in the result), or at once when the tracked pose's match fraction is below
+  // lost_match_fraction (a kidnap). While the two disagree the
   // estimate is kUncertain and each update resamples jump_keep_fraction of the set from the
   // tracked cluster (from the prediction if none is left) and the rest from all weights, with
   // no random particles: every disputed update is a fresh contest, not a compounded one.

@@ -137,6 +137,7 @@ void BM_TaskSeeds(benchmark::State& state, const std::string& name) {
     std::uint64_t improves = 0, improves_taken = 0;
     double improve_cpu_max_ms = 0.0;
     std::vector<double> bounds, bounds_noturn, of_bound, bounds_rate;
+    std::vector<double> loc_rms_m, loc_rms_yaw_deg;  // per run, against the world's truth
     int bound_errors = 0;
     std::fprintf(stderr,
                  "%s: seed outcome time_s distance_m speed_mps replans | bound_mps noturn_mps "
@@ -161,6 +162,8 @@ void BM_TaskSeeds(benchmark::State& state, const std::string& name) {
       misses += rep.rt.deadline_misses;
       allocs += rep.rt.heap_allocs_after_init;
       speeds.push_back(rep.avg_speed_mps);
+      loc_rms_m.push_back(rep.localization.rms_xy_m);
+      loc_rms_yaw_deg.push_back(rep.localization.rms_yaw_rad * 180.0 / 3.141592653589793);
       bool first = true;
       for (const auto& p : r->plans) {
         if (p.improve) {
@@ -225,6 +228,10 @@ void BM_TaskSeeds(benchmark::State& state, const std::string& name) {
     state.counters["route_bound_errors"] = bound_errors;
     state.counters["route_bound_rate_only_mps"] = mean(bounds_rate);
     state.counters["deadline_misses"] = static_cast<double>(misses);
+    state.counters["loc_rms_m"] = mean(loc_rms_m);
+    state.counters["loc_rms_max_m"] =
+        loc_rms_m.empty() ? 0.0 : *std::max_element(loc_rms_m.begin(), loc_rms_m.end());
+    state.counters["loc_rms_yaw_deg"] = mean(loc_rms_yaw_deg);
     state.counters["heap_allocs"] = static_cast<double>(allocs);
     state.counters["alloc_guard"] = rt::AllocCounter::hook_installed() ? 1 : 0;
   }
