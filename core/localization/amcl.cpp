@@ -509,8 +509,7 @@ void Amcl::resample_disputed() noexcept {
       const double gx = rng_.gaussian(sx);
       const double gy = rng_.gaussian(sy);
       const double gt = rng_.gaussian(st);
-      poses_next_[static_cast<std::size_t>(j)] = {disputed_pred_.x_m + gx,
-                                                  disputed_pred_.y_m + gy,
+      poses_next_[static_cast<std::size_t>(j)] = {disputed_pred_.x_m + gx, disputed_pred_.y_m + gy,
                                                   normalize_angle(disputed_pred_.yaw_rad + gt)};
     }
   }

@@ -91,19 +91,19 @@ struct AmclOptions {
   // Continuity gate. When a person hides part of the scan, other particles (random ones
   // spread over the map and joined into one wide cluster, or a mirrored hypothesis in a
   // symmetric room) can outweigh the tracked cluster for a few updates; the heaviest cluster
-  // is then metres away, a pose the base cannot have reached. While tracking (since the last kLocalized verdict), the reported
-  // pose is what lies within the gate of the odometry prediction of the previous estimate; a
-  // far cluster replaces it only after jump_confirm_updates consecutive updates as the
-  // heaviest with a pose that matches the scan at least as well (a relocalization, counted and
-  // flagged in the result), or at once when the tracked pose's match fraction is below
+  // is then metres away, a pose the base cannot have reached. While tracking (since the last
+  // kLocalized verdict), the reported pose is what lies within the gate of the odometry prediction
+  // of the previous estimate; a far cluster replaces it only after jump_confirm_updates consecutive
+  // updates as the heaviest with a pose that matches the scan at least as well (a relocalization,
+  // counted and flagged in the result), or at once when the tracked pose's match fraction is below
   // lost_match_fraction (a kidnap). While the two disagree the
   // estimate is kUncertain and each update resamples jump_keep_fraction of the set from the
   // tracked cluster (from the prediction if none is left) and the rest from all weights, with
   // no random particles: every disputed update is a fresh contest, not a compounded one.
   /// A cluster whose mean is farther than this from the prediction is a jump (0: gate off).
   double jump_gate_xy_m = 0.5;
-  double jump_gate_yaw_rad = 0.5;  ///< ... or whose heading differs by more than this
-  int jump_confirm_updates = 3;    ///< updates a far cluster must stay heaviest to be followed
+  double jump_gate_yaw_rad = 0.5;   ///< ... or whose heading differs by more than this
+  int jump_confirm_updates = 3;     ///< updates a far cluster must stay heaviest to be followed
   double jump_keep_fraction = 0.5;  ///< share of a disputed resampling kept on the tracked pose
 };
 
@@ -255,8 +255,8 @@ class Amcl {
   int bad_updates_ = 0;
   bool tracking_ = false;  // the gate is armed: localized since the last reset or loss
   int far_streak_ = 0;     // consecutive updates a far cluster was the heaviest
-  Pose2D disputed_pred_;    // the prediction a rejected update was gated against
-  int disputed_kept_ = 0;   // ... and how many particles were within the gate of it
+  Pose2D disputed_pred_;   // the prediction a rejected update was gated against
+  int disputed_kept_ = 0;  // ... and how many particles were within the gate of it
   std::int64_t jumps_rejected_ = 0;
   std::int64_t relocalizations_ = 0;
   AmclEstimate estimate_;
