@@ -94,6 +94,7 @@ Expected<void> ControlLoop::init(const ControlDevices& devices, const Navigation
   request_msg_ = std::make_unique<PlanRequestMsg>();
   navigator_ = std::make_unique<navigator::Navigator>(o_.navigator);
   safety_ = std::make_unique<safety::SafetySupervisor>(o_.safety);
+  base_starting_ = true;
 
   if (o_.mode == Mode::kNavigate) {
     if (maps == nullptr || maps->traversable == nullptr || maps->laser == nullptr) {
@@ -505,6 +506,14 @@ void ControlLoop::stage_safety(const rt::CycleInfo&) noexcept {
   }
   in.driver_fault_flags = flags;
   in.driver_fault_since_ns = (flags & kFaultSegway) != 0 ? s.fault_since_ns : 0;
+  // Until the base is first ready, its start-up states (no status yet, the driver's hold on the
+  // first status run, no CU status yet) are the base coming up, not a fault recovered from.
+  using drivers::segway::SegwayFault;
+  const bool base_coming_up = s.fault == SegwayFault::kNoStatusYet ||
+                              s.fault == SegwayFault::kRecovering ||
+                              (s.fault == SegwayFault::kMotorsDisabled && !s.cu_status_seen);
+  base_starting_ = base_starting_ && base_coming_up;
+  in.drivers_starting = base_starting_ && (flags & ~kFaultSegway) == 0;
   in.operator_stop = operator_.stop_latched || shutdown_.requested();
   in.emergency_brake = emergency_brake_;
   safety_out_ = safety_->step(in);

@@ -216,6 +216,7 @@ class ControlLoop {
   service::OperatorState operator_;
   safety::VelocityCommand requested_;
   bool emergency_brake_ = false;  ///< this cycle's request brakes for a near obstacle
+  bool base_starting_ = true;     ///< the base has not yet been ready (or faulted) since start
   safety::SafetyOutput safety_out_;
   std::uint64_t last_misses_ = 0;
   bool deadline_missed_ = false;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 namespace incline::core {
 namespace {
@@ -139,7 +140,17 @@ ControlOutput BandController::compute(const Pose2D& robot, std::span<const Bubbl
   // Forward speed falls with the heading error; the turn follows the error.
   const double v = vmax * std::max(0.0, std::cos(e)) *
                    std::max(0.0, 1.0 - std::fabs(e) / o_.rotate_in_place_above_rad * 0.5);
-  const double w = o_.heading_gain * e;
+  double w = o_.heading_gain * e;
+  if (band_ends_at_goal && goal_yaw && o_.goal_approach_miss_fraction > 0.0 &&
+      dist(carrot, end) <= 1e-9) {
+    // Straight on from here passes the goal at to_end·|sin e| (ahead only: |e| < π/2).
+    const double turn_to_goal = angle_diff(*goal_yaw, robot.yaw_rad);
+    const double miss_m = to_end * std::fabs(std::sin(e));
+    if (w * turn_to_goal < 0.0 && std::fabs(e) < 0.5 * std::numbers::pi &&
+        miss_m <= o_.goal_approach_miss_fraction * o_.xy_goal_tolerance_m) {
+      w = 0.0;
+    }
+  }
   out.cmd = limit({v, w}, cur, dt, o_.max_decel_mps2);
   out.state = state_;
   return out;

@@ -36,6 +36,13 @@ struct BandControllerOptions {
   /// the robot still reaches the goal region rolling.
   double goal_stop_short_m = 0.0;
   double yaw_goal_tolerance_rad = 0.1;
+  /// On the band's last stretch to the goal (the carrot is the goal point), the steering does
+  /// not turn away from the goal heading while driving straight on passes the goal within this
+  /// fraction of xy_goal_tolerance_m: chasing the point exactly there turned the robot away
+  /// from the heading it must turn to at the goal, and then that turn had to reverse first
+  /// (task3: 0.15 rad and 0.3 rad/s the wrong way at arrival). Turns towards the goal heading
+  /// and larger misses are steered as before. 0: off (also without a goal heading).
+  double goal_approach_miss_fraction = 0.5;
   double rotate_in_place_above_rad = 0.8;   ///< heading error that starts a turn in place
   double rotate_in_place_until_rad = 0.15;  ///< ... and the error that ends it
   // Rolling off: a turn in place ends already at roll_off_heading_rad (between the two above)

@@ -16,6 +16,9 @@ Expected<void> LocalPlanner::init(const LocalPlannerOptions& o) {
   if (!(c.xy_goal_tolerance_m > 0.0) || !(c.yaw_goal_tolerance_rad > 0.0)) {
     return Error{"band controller: goal tolerances must be > 0"};
   }
+  if (!(c.goal_approach_miss_fraction >= 0.0 && c.goal_approach_miss_fraction <= 1.0)) {
+    return Error{"band controller: goal_approach_miss_fraction must be in [0, 1]"};
+  }
   if (!(c.rotate_in_place_until_rad < c.rotate_in_place_above_rad)) {
     return Error{"band controller: rotate_in_place_until_rad must be < rotate_in_place_above_rad"};
   }

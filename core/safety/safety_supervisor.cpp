@@ -102,6 +102,7 @@ CauseSet SafetySupervisor::evaluate(const SafetyInput& in,
     } else if (now - stamp > max_age_ns) {
       when = stamp + max_age_ns;
     } else {
+      fresh_once_ = static_cast<CauseSet>(fresh_once_ | bit(c));
       return;
     }
     set |= bit(c);
@@ -235,6 +236,15 @@ SafetyOutput SafetySupervisor::step(const SafetyInput& in) noexcept {
   }
   active_ = causes;
   out.causes = causes;
+  // Inputs that have never been fresh are still arriving (start-up, or localization that has
+  // just become required), and so are drivers coming up: no fault to recover from. Every
+  // other cause needs the hold-off.
+  constexpr CauseSet kStaleInputs = bit(StopCause::kStaleOdometry) | bit(StopCause::kStaleLaser) |
+                                    bit(StopCause::kStaleLocalization);
+  CauseSet awaited = static_cast<CauseSet>(causes & kStaleInputs & ~fresh_once_);
+  if (in.drivers_starting) awaited = static_cast<CauseSet>(awaited | bit(StopCause::kDriverFault));
+  awaited = static_cast<CauseSet>(awaited & causes);
+  if ((causes & ~awaited) != 0) holdoff_needed_ = true;
 
   if (causes != 0) {
     state_ = SafetyState::kStopped;
@@ -243,8 +253,9 @@ SafetyOutput SafetySupervisor::step(const SafetyInput& in) noexcept {
     clear_since_ns_ = now;
   }
   if (state_ == SafetyState::kHoldOff &&
-      now - clear_since_ns_ >= options_.recovery_holdoff_us * 1000) {
+      (!holdoff_needed_ || now - clear_since_ns_ >= options_.recovery_holdoff_us * 1000)) {
     state_ = SafetyState::kRunning;
+    holdoff_needed_ = false;
     armed_ = true;
     for (std::uint64_t seq = episode_first_seq_; seq < next_seq_; ++seq) {
       if (StopEvent* e = find(seq)) {

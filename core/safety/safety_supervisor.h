@@ -13,9 +13,14 @@
 //   the cause appeared, the cycle it was seen and the cycle zero was commanded, so the stop
 //   latency is measurable; the design goal is zero within 2 control cycles of the cause.
 // - Recovery: when every cause has been clear for the hold-off time, motion is allowed again,
-//   ramping up from zero under the acceleration limits.
-// - Start-up: the supervisor starts stopped and allows motion once every input has been fresh
-//   for the hold-off; what is missing before that first release is start-up, not a stop event.
+//   ramping up from zero under the acceleration limits. The hold-off is for recovering from a
+//   fault: an input that has never been fresh (not arrived yet) is stale, and stops the robot,
+//   but its arrival is no recovery — with nothing else active, motion is allowed in the cycle
+//   it arrives. An input that was fresh once and went stale is a fault (a dead sensor, a
+//   stalled thread) and gets the hold-off; so does every other cause, at start-up too.
+// - Start-up: the supervisor starts stopped and allows motion once every input is fresh and the
+//   drivers are up (after the hold-off only if a fault was seen); what is missing before that
+//   first release is start-up, not a stop event.
 //
 // Pure and real-time safe: memory (the event log) is sized at construction; step() and the
 // accessors never allocate, lock, block or throw.
@@ -69,7 +74,8 @@ struct SafetyOptions {
   std::int64_t localization_max_age_us = 250000;
   /// This many consecutive missed deadlines stop the robot.
   int deadline_miss_streak = 3;
-  /// Every cause must stay clear this long before motion is allowed again.
+  /// Every cause must stay clear this long before motion is allowed again — except inputs
+  /// that have never been fresh (see the recovery rule above): their arrival is not waited on.
   std::int64_t recovery_holdoff_us = 500000;
 
   std::size_t event_log_capacity = 64;
@@ -97,6 +103,11 @@ struct SafetyInput {
   std::uint32_t driver_fault_flags = 0;
   /// When the driver raised its fault (0 or later than now: taken as now).
   std::int64_t driver_fault_since_ns = 0;
+  /// The driver fault flags are only the drivers coming up (no status from the base yet, or
+  /// the driver's own hold on its first status): a stop, but no fault recovered from, so its
+  /// clearing needs no hold-off (as an input not arrived yet). The caller sets it only before
+  /// the drivers have first been ready.
+  bool drivers_starting = false;
   bool operator_stop = false;
   /// The local planner brakes for an obstacle inside the normal stopping distance (a person
   /// appearing close, a band broken by it): braking is not ramped at max_decel_mps2 — the
@@ -179,7 +190,9 @@ class SafetySupervisor {
   SafetyState state_ = SafetyState::kStopped;
   bool armed_ = false;  // false until the first release: start-up is not a stop event
   CauseSet active_ = 0;
-  CauseSet recorded_ = 0;  // active causes that have an event in the log
+  CauseSet recorded_ = 0;        // active causes that have an event in the log
+  CauseSet fresh_once_ = 0;      // stale-input causes whose input has been fresh at least once
+  bool holdoff_needed_ = false;  // this episode had a cause other than an input not yet arrived
   bool started_ = false;
   std::int64_t first_cycle_ns_ = 0;
   std::int64_t clear_since_ns_ = 0;

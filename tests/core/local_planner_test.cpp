@@ -613,6 +613,78 @@ TEST(LocalPlannerTurns, TheGoalApproachAimsShortOfTheGoalForTheBasesLag) {
   EXPECT_NEAR(at_goal.speed_limit_mps, std::sqrt(2.0 * 1.0 * (0.1 - 0.045)), 1e-9);
 }
 
+// The final stretch: the carrot is the goal point, 0.4 m ahead; the robot heads along x, `y_m`
+// to the side of the band, so driving straight on passes the goal at |y_m|.
+ControlOutput final_stretch_step(const BandControllerOptions& o, double y_m,
+                                 std::optional<double> goal_yaw, double band_end_x = 3.0) {
+  BandController ctl(o);
+  const auto band = straight_band(2.6, band_end_x, 0.0);
+  return ctl.compute({2.6, y_m, 0.0}, band, true, true, goal_yaw, {0.5, 0.0}, 0.0, 0.01);
+}
+
+TEST(LocalPlannerGoalApproach, NoTurnAwayFromTheGoalHeadingOnBothSidesOfTheMiss) {
+  BandControllerOptions o;
+  o.xy_goal_tolerance_m = 0.09;  // the miss bound: 0.5 × 0.09 = 0.045 m
+  // Left of the band, the carrot turns right (w < 0); the goal heading is left (+π/2).
+  const auto within = final_stretch_step(o, 0.044, pi / 2);
+  EXPECT_EQ(within.state, ControlState::kFollowing);
+  EXPECT_EQ(within.cmd.angular_radps, 0.0);
+  EXPECT_GT(within.cmd.linear_mps, 0.0);
+  const auto beyond = final_stretch_step(o, 0.046, pi / 2);
+  EXPECT_LT(beyond.cmd.angular_radps, 0.0);  // it would miss by more: steered as before
+  // The goal heading to the right: the carrot's turn is towards it, kept.
+  EXPECT_LT(final_stretch_step(o, 0.044, -pi / 2).cmd.angular_radps, 0.0);
+  // No goal heading, or the rule off: steered as before.
+  EXPECT_LT(final_stretch_step(o, 0.044, std::nullopt).cmd.angular_radps, 0.0);
+  BandControllerOptions off = o;
+  off.goal_approach_miss_fraction = 0.0;
+  EXPECT_LT(final_stretch_step(off, 0.044, pi / 2).cmd.angular_radps, 0.0);
+  // Not yet the final stretch (the band runs on past the lookahead): steered as before.
+  EXPECT_LT(final_stretch_step(o, 0.044, pi / 2, 3.5).cmd.angular_radps, 0.0);
+}
+
+// Drives the final stretch from (2.6, y0) heading along x, at 0.5 m/s, to the goal (3, 0)
+// with heading +π/2; returns the time to kGoalReached (s), the distance to the goal then, and
+// the most negative yaw rate commanded (the turn away from the goal heading).
+struct Arrival {
+  double t_s = 0.0;
+  double miss_m = 0.0;
+  double min_w_radps = 0.0;
+};
+Arrival arrive(const BandControllerOptions& o, double y0) {
+  BandController ctl(o);
+  Pose2D p{2.6, y0, 0.0};
+  VelocityCommand cmd{0.5, 0.0};
+  Arrival a;
+  for (int i = 0; i < 1000 && ctl.state() != ControlState::kGoalReached; ++i) {
+    const auto band = straight_band(p.x_m, 3.0, 0.0);
+    cmd = ctl.compute(p, band, true, true, pi / 2, cmd, 0.0, 0.01).cmd;
+    a.min_w_radps = std::min(a.min_w_radps, cmd.angular_radps);
+    p.yaw_rad += cmd.angular_radps * 0.01;
+    p.x_m += cmd.linear_mps * std::cos(p.yaw_rad) * 0.01;
+    p.y_m += cmd.linear_mps * std::sin(p.yaw_rad) * 0.01;
+    a.t_s += 0.01;
+  }
+  a.miss_m = std::hypot(p.x_m - 3.0, p.y_m);
+  return a;
+}
+
+TEST(LocalPlannerGoalApproach, ArrivesWithoutTurningAwayAndTurnsSooner) {
+  BandControllerOptions o;
+  o.xy_goal_tolerance_m = 0.09;
+  o.yaw_goal_tolerance_rad = 0.18;
+  o.goal_stop_short_m = 0.045;
+  BandControllerOptions off = o;
+  off.goal_approach_miss_fraction = 0.0;
+  const Arrival chased = arrive(off, 0.03);
+  const Arrival straight = arrive(o, 0.03);
+  EXPECT_LT(chased.min_w_radps, -0.02);  // before: turned away from the goal heading
+  EXPECT_EQ(straight.min_w_radps, 0.0);  // now: never
+  EXPECT_LT(straight.t_s, chased.t_s);   // and the goal turn is shorter
+  EXPECT_LE(straight.miss_m, o.xy_goal_tolerance_m);
+  EXPECT_LE(chased.miss_m, o.xy_goal_tolerance_m);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Rotation recovery
 

@@ -58,22 +58,146 @@ class SafetyTest : public ::testing::Test {
   bool fresh_loc = true;
 };
 
-TEST_F(SafetyTest, StartsStoppedAndReleasesAfterTheHoldOff) {
+TEST_F(SafetyTest, StartsStoppedAndRunsOnceEveryInputIsFresh) {
+  // Before the first cycle it is stopped; fresh data and no fault from the first cycle on: an
+  // input arriving is no fault recovered from, so no hold-off.
+  EXPECT_EQ(sup->state(), SafetyState::kStopped);
   in.requested = {0.5, 0.0};
-  auto o = step();
-  EXPECT_EQ(o.state, SafetyState::kHoldOff);  // fresh data from the first cycle
-  EXPECT_EQ(o.command, VelocityCommand{});
-  const std::int64_t t0 = now;
-  while (now + kCycle < t0 + opt.recovery_holdoff_us * 1000) {
-    o = step();
-    ASSERT_EQ(o.command, VelocityCommand{});
-  }
-  EXPECT_EQ(sup->state(), SafetyState::kHoldOff);
-  o = step();
+  const auto o = step();
   EXPECT_EQ(o.state, SafetyState::kRunning);
   EXPECT_NEAR(o.command.v_mps, opt.max_accel_mps2 * 0.01, 1e-12);  // ramps up from zero
   EXPECT_EQ(sup->stats().stops, 0u);                               // start-up is not a stop
   EXPECT_EQ(sup->event_count(), 0u);
+}
+
+TEST_F(SafetyTest, InputsArrivingAtStartUpReleaseInTheCycleTheLastArrives) {
+  in.requested = {0.5, 0.0};
+  fresh_loc = false;  // localization converges after odometry and laser
+  for (int i = 0; i < 20; ++i) {
+    const auto o = step();
+    ASSERT_EQ(o.state, SafetyState::kStopped);
+    ASSERT_EQ(o.causes, bit(StopCause::kStaleLocalization));
+  }
+  // The first estimate is already older than the maximum age (a slow first update): it is
+  // not fresh yet, and not a fault either.
+  in.localization_stamp_ns = now + kCycle - opt.localization_max_age_us * 1000 - 1;
+  EXPECT_EQ(step().state, SafetyState::kStopped);
+  fresh_loc = true;
+  const auto o = step();
+  EXPECT_EQ(o.state, SafetyState::kRunning);
+  EXPECT_GT(o.command.v_mps, 0.0);
+  EXPECT_EQ(sup->stats().stops, 0u);
+  EXPECT_EQ(sup->event_count(), 0u);
+}
+
+TEST_F(SafetyTest, InputFreshOnceThenStaleAtStartUpNeedsTheHoldOff) {
+  // Odometry arrives, then stops before the laser's first scan: the odometry recovering is a
+  // recovery from a fault, not an arrival, although motion was never allowed yet.
+  in.requested = {0.5, 0.0};
+  fresh_laser = false;
+  step();
+  fresh_odom = false;
+  step(opt.odometry_max_age_us * 1000 + 1);
+  EXPECT_EQ(sup->active_causes(), bit(StopCause::kStaleOdometry) | bit(StopCause::kStaleLaser));
+  fresh_odom = true;
+  fresh_laser = true;
+  auto o = step();
+  const std::int64_t cleared = now;
+  EXPECT_EQ(o.state, SafetyState::kHoldOff);
+  o = step(opt.recovery_holdoff_us * 1000 - 1);
+  EXPECT_EQ(o.state, SafetyState::kHoldOff);
+  EXPECT_EQ(o.command, VelocityCommand{});
+  o = step(1);
+  EXPECT_EQ(now - cleared, opt.recovery_holdoff_us * 1000);
+  EXPECT_EQ(o.state, SafetyState::kRunning);
+  EXPECT_EQ(sup->event_count(), 0u);  // before the first release: start-up, not logged
+}
+
+TEST_F(SafetyTest, FaultAtStartUpNeedsTheHoldOff) {
+  // A driver fault while the inputs are still arriving: the hold-off runs once it clears.
+  in.requested = {0.5, 0.0};
+  fresh_laser = false;
+  in.driver_fault_flags = 1;
+  step();
+  step();
+  in.driver_fault_flags = 0;
+  fresh_laser = true;
+  auto o = step();
+  EXPECT_EQ(o.state, SafetyState::kHoldOff);
+  o = step(opt.recovery_holdoff_us * 1000 - 1);
+  EXPECT_EQ(o.state, SafetyState::kHoldOff);
+  o = step(1);
+  EXPECT_EQ(o.state, SafetyState::kRunning);
+}
+
+TEST_F(SafetyTest, DriversComingUpAtStartUpNeedNoHoldOff) {
+  // The base's start-up (no status yet, the driver's hold on its first status): stopped while
+  // it lasts, running in the cycle it ends, when the caller says the drivers are starting ...
+  in.requested = {0.5, 0.0};
+  in.driver_fault_flags = 1;
+  in.drivers_starting = true;
+  for (int i = 0; i < 20; ++i) ASSERT_EQ(step().state, SafetyState::kStopped);
+  in.driver_fault_flags = 0;
+  in.drivers_starting = false;
+  auto o = step();
+  EXPECT_EQ(o.state, SafetyState::kRunning);
+  EXPECT_GT(o.command.v_mps, 0.0);
+  EXPECT_EQ(sup->event_count(), 0u);
+  // ... and with the hold-off when another cause came with it (an operator stop).
+  make();
+  in.driver_fault_flags = 1;
+  in.drivers_starting = true;
+  in.operator_stop = true;
+  step();
+  in.operator_stop = false;
+  step();
+  in.driver_fault_flags = 0;
+  in.drivers_starting = false;
+  o = step();
+  EXPECT_EQ(o.state, SafetyState::kHoldOff);
+  o = step(opt.recovery_holdoff_us * 1000 - 1);
+  EXPECT_EQ(o.state, SafetyState::kHoldOff);
+  o = step(1);
+  EXPECT_EQ(o.state, SafetyState::kRunning);
+}
+
+TEST_F(SafetyTest, LocalizationRequiredLaterIsAwaitedWithoutTheHoldOff) {
+  // A mapping tour ends and navigation starts: localization becomes required before its first
+  // estimate. The robot stops (a logged event: it had been running) and runs again when the
+  // estimate arrives, without the hold-off; a second loss of it is a fault.
+  in.localization_required = false;
+  fresh_loc = false;
+  in.localization_stamp_ns = 0;
+  arm();
+  in.localization_required = true;
+  auto o = step();
+  EXPECT_EQ(o.state, SafetyState::kStopped);
+  ASSERT_EQ(sup->event_count(), 1u);
+  EXPECT_EQ(sup->event(0).cause, StopCause::kStaleLocalization);
+  fresh_loc = true;
+  o = step();
+  EXPECT_EQ(o.state, SafetyState::kRunning);
+  EXPECT_EQ(sup->event(0).released_ns, now);
+  fresh_loc = false;
+  step(opt.localization_max_age_us * 1000 + 1);
+  EXPECT_EQ(sup->state(), SafetyState::kStopped);
+  fresh_loc = true;
+  EXPECT_EQ(step().state, SafetyState::kHoldOff);
+}
+
+TEST_F(SafetyTest, StaleInputAfterRunningNeedsTheHoldOff) {
+  arm();
+  fresh_laser = false;
+  step(opt.laser_max_age_us * 1000 + 1);
+  EXPECT_EQ(sup->state(), SafetyState::kStopped);
+  fresh_laser = true;
+  auto o = step();
+  EXPECT_EQ(o.state, SafetyState::kHoldOff);
+  o = step(opt.recovery_holdoff_us * 1000 - 1);
+  EXPECT_EQ(o.state, SafetyState::kHoldOff);
+  o = step(1);
+  EXPECT_EQ(o.state, SafetyState::kRunning);
+  EXPECT_EQ(sup->event(0).released_ns, now);
 }
 
 TEST_F(SafetyTest, MissingDataAtStartUpKeepsItStopped) {
