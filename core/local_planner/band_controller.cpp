@@ -66,6 +66,28 @@ VelocityCommand BandController::limit(const VelocityCommand& want, const Velocit
   return out;
 }
 
+bool BandController::early_goal_turn(const Pose2D& robot, std::span<const Bubble> band,
+                                     std::optional<double> goal_yaw, double v) const noexcept {
+  if (o_.early_goal_turn_lag_s < 0.0 || !goal_yaw || state_ != ControlState::kFollowing ||
+      !(v > 0.0)) {
+    return false;
+  }
+  if (std::fabs(angle_diff(*goal_yaw, robot.yaw_rad)) <= o_.yaw_goal_tolerance_rad) return false;
+  const Point2D end = band.back().center;
+  if (dist(point_along(band, o_.lookahead_m), end) > 1e-9) return false;  // not the last stretch
+  // The stop must end inside the tolerance whether the base lags the command or follows it at
+  // once: the roll is v²/(2a), plus up to v·lag.
+  const double a = o_.max_decel_mps2;
+  const double bend_m = o_.max_turn_accel_radps2 * v * v * v * v / (24.0 * a * a * a);
+  auto stop_ok = [&](double roll_m) {
+    const Point2D stop{robot.x_m + roll_m * std::cos(robot.yaw_rad),
+                       robot.y_m + roll_m * std::sin(robot.yaw_rad)};
+    return dist(stop, end) + bend_m <= o_.xy_goal_tolerance_m;
+  };
+  const double roll_m = v * v / (2.0 * a);
+  return stop_ok(roll_m) && stop_ok(roll_m + v * o_.early_goal_turn_lag_s);
+}
+
 ControlOutput BandController::compute(const Pose2D& robot, std::span<const Bubble> band,
                                       bool band_ok, bool band_ends_at_goal,
                                       std::optional<double> goal_yaw, const VelocityCommand& cur,
@@ -92,7 +114,8 @@ ControlOutput BandController::compute(const Pose2D& robot, std::span<const Bubbl
   // Goal region: once inside, stay (no chasing the tolerance as the robot turns).
   if (band_ends_at_goal &&
       (to_end <= o_.xy_goal_tolerance_m || state_ == ControlState::kTurningAtGoal ||
-       state_ == ControlState::kGoalReached)) {
+       state_ == ControlState::kGoalReached ||
+       early_goal_turn(robot, band, goal_yaw, cur.linear_mps))) {
     const double e = goal_yaw ? angle_diff(*goal_yaw, robot.yaw_rad) : 0.0;
     out.heading_error_rad = e;
     if (state_ == ControlState::kGoalReached || std::fabs(e) <= o_.yaw_goal_tolerance_rad) {

@@ -43,6 +43,14 @@ struct BandControllerOptions {
   /// (task3: 0.15 rad and 0.3 rad/s the wrong way at arrival). Turns towards the goal heading
   /// and larger misses are steered as before. 0: off (also without a goal heading).
   double goal_approach_miss_fraction = 0.5;
+  /// The turn to the goal heading starts while the robot still rolls, as soon as a stop from
+  /// here (braking at max_decel_mps2, after no lag or after up to this command lag of the
+  /// base, and turning as fast as allowed meanwhile, which bends the roll sideways by about
+  /// α·v⁴/(24·a³)) ends within xy_goal_tolerance_m of the goal: the base's yaw-rate ramp then
+  /// overlaps the last braking instead of starting once stopped (task3: the turn had waited for the
+  /// last 0.09 m). On the final stretch only (the carrot is the goal point). Negative: off (the
+  /// turn starts inside xy_goal_tolerance_m only).
+  double early_goal_turn_lag_s = 0.1;
   double rotate_in_place_above_rad = 0.8;   ///< heading error that starts a turn in place
   double rotate_in_place_until_rad = 0.15;  ///< ... and the error that ends it
   // Rolling off: a turn in place ends already at roll_off_heading_rad (between the two above)
@@ -123,6 +131,8 @@ class BandController {
   VelocityCommand limit(const VelocityCommand& want, const VelocityCommand& current, double dt_s,
                         double decel_mps2) const noexcept;
   double turn_in_place(double error_rad) const noexcept;
+  bool early_goal_turn(const Pose2D& robot, std::span<const Bubble> band,
+                       std::optional<double> goal_yaw, double v_mps) const noexcept;
 
   BandControllerOptions o_;
   ControlState state_ = ControlState::kIdle;

@@ -19,6 +19,9 @@ Expected<void> LocalPlanner::init(const LocalPlannerOptions& o) {
   if (!(c.goal_approach_miss_fraction >= 0.0 && c.goal_approach_miss_fraction <= 1.0)) {
     return Error{"band controller: goal_approach_miss_fraction must be in [0, 1]"};
   }
+  if (!std::isfinite(c.early_goal_turn_lag_s) || c.early_goal_turn_lag_s > 1.0) {
+    return Error{"band controller: early_goal_turn_lag_s must be finite and <= 1 s"};
+  }
   if (!(c.rotate_in_place_until_rad < c.rotate_in_place_above_rad)) {
     return Error{"band controller: rotate_in_place_until_rad must be < rotate_in_place_above_rad"};
   }

@@ -685,6 +685,89 @@ TEST(LocalPlannerGoalApproach, ArrivesWithoutTurningAwayAndTurnsSooner) {
   EXPECT_LE(chased.miss_m, o.xy_goal_tolerance_m);
 }
 
+TEST(LocalPlannerGoalApproach, TheGoalTurnStartsRollingOnBothSidesOfTheStopPoint) {
+  // At 0.5 m/s a stop rolls 0.5² / 2 = 0.125 m, or 0.175 m with the base 0.1 s behind, and
+  // bends 1.5 × 0.5⁴ / 24 = 0.0039 m: both end within 0.09 m of the goal (3, 0) for x in
+  // [3 − 0.125 − 0.0861, 3 − 0.175 + 0.0861] = [2.7889, 2.9111] (from 2.91 on it is in the
+  // goal region anyway).
+  BandControllerOptions o;
+  o.xy_goal_tolerance_m = 0.09;
+  auto at = [&](const BandControllerOptions& opt, double x, std::optional<double> yaw) {
+    BandController ctl(opt);
+    const auto band = straight_band(x, 3.0, 0.0);
+    ctl.compute({x, 0.0, 0.0}, band, true, true, yaw, {0.5, 0.0}, 0.0, 0.01);  // -> following
+    return ctl.compute({x, 0.0, 0.0}, band, true, true, yaw, {0.5, 0.0}, 0.0, 0.01);
+  };
+  const auto early = at(o, 2.795, pi / 2);
+  EXPECT_EQ(early.state, ControlState::kTurningAtGoal);
+  EXPECT_GT(early.cmd.angular_radps, 0.0);
+  EXPECT_NEAR(early.cmd.linear_mps, 0.5 - 1.0 * 0.01, 1e-9);  // braking at max_decel_mps2
+  EXPECT_EQ(at(o, 2.782, pi / 2).state, ControlState::kFollowing);
+  EXPECT_EQ(at(o, 2.905, pi / 2).state, ControlState::kTurningAtGoal);
+  // At 0.9 m/s it rolls 0.405 or 0.495 m and bends 0.041 m: both stops are within 0.09 m for
+  // x in [2.5461, 2.5539] only — where a robot braking for the goal 0.045 m short is.
+  auto fast = [&](double x) {
+    BandController ctl(o);
+    const auto band = straight_band(x, 3.0, 0.0);
+    ctl.compute({x, 0.0, 0.0}, band, true, true, pi / 2, {0.9, 0.0}, 0.0, 0.01);
+    return ctl.compute({x, 0.0, 0.0}, band, true, true, pi / 2, {0.9, 0.0}, 0.0, 0.01).state;
+  };
+  EXPECT_EQ(fast(2.545), ControlState::kFollowing);  // with the lag: past the goal region
+  EXPECT_EQ(fast(2.550), ControlState::kTurningAtGoal);
+  EXPECT_EQ(fast(2.555), ControlState::kFollowing);  // without it: short of it
+  // Off, or no turn to make (the heading within its tolerance, or none given): following.
+  BandControllerOptions off = o;
+  off.early_goal_turn_lag_s = -1.0;
+  EXPECT_EQ(at(off, 2.795, pi / 2).state, ControlState::kFollowing);
+  EXPECT_EQ(at(o, 2.795, 0.05).state, ControlState::kFollowing);
+  EXPECT_EQ(at(o, 2.795, std::nullopt).state, ControlState::kFollowing);
+}
+
+// From rest at the origin along x to the goal (3, 0) with heading +π/2, on a base that lags
+// the command by 10 cycles (0.1 s); returns the time to kGoalReached and where it stopped.
+std::pair<double, double> lagged_arrival(const BandControllerOptions& o) {
+  BandController ctl(o);
+  std::vector<VelocityCommand> pipe(11);
+  VelocityCommand cmd;
+  Pose2D p{0.0, 0.0, 0.0};
+  double t = 0.0;
+  for (int i = 0; i < 3000; ++i) {
+    const auto band = straight_band(p.x_m, 3.0, 0.0);
+    cmd = ctl.compute(p, band, true, true, pi / 2, cmd, 0.0, 0.01).cmd;
+    pipe.insert(pipe.begin(), cmd);
+    pipe.pop_back();
+    const VelocityCommand& b = pipe.back();
+    p.yaw_rad += b.angular_radps * 0.01;
+    p.x_m += b.linear_mps * std::cos(p.yaw_rad) * 0.01;
+    p.y_m += b.linear_mps * std::sin(p.yaw_rad) * 0.01;
+    if (ctl.state() == ControlState::kGoalReached) break;
+    t += 0.01;
+  }
+  while (pipe.back().linear_mps != 0.0 || pipe.back().angular_radps != 0.0) {
+    pipe.insert(pipe.begin(), VelocityCommand{});
+    pipe.pop_back();
+    const VelocityCommand& b = pipe.back();
+    p.yaw_rad += b.angular_radps * 0.01;
+    p.x_m += b.linear_mps * std::cos(p.yaw_rad) * 0.01;
+    p.y_m += b.linear_mps * std::sin(p.yaw_rad) * 0.01;
+  }
+  return {t, std::hypot(p.x_m - 3.0, p.y_m)};
+}
+
+TEST(LocalPlannerGoalApproach, TheEarlyGoalTurnIsSoonerAndStopsWithinTheTolerance) {
+  BandControllerOptions o;
+  o.xy_goal_tolerance_m = 0.09;
+  o.goal_stop_short_m = 0.045;
+  o.yaw_goal_tolerance_rad = 0.18;
+  BandControllerOptions off = o;
+  off.early_goal_turn_lag_s = -1.0;
+  const auto [t_early, miss_early] = lagged_arrival(o);
+  const auto [t_late, miss_late] = lagged_arrival(off);
+  EXPECT_LT(t_early, t_late - 0.3);
+  EXPECT_LE(miss_early, o.xy_goal_tolerance_m);
+  EXPECT_LE(miss_late, o.xy_goal_tolerance_m);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Rotation recovery
 
