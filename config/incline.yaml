@@ -79,7 +79,8 @@ safety:
   laser_max_age_ms: 100
   localization_max_age_ms: 250
   deadline_miss_streak: 3
-  recovery_holdoff_ms: 500          # after a fault; not for inputs that have not arrived yet at start-up
+  recovery_holdoff_ms: 500
+  startup_holdoff: true          # the start waits the hold-off too; false: not for inputs still arriving (task5 unsafe: docs/benchmarks.md)
   event_log_capacity: 64
   stop_latency_budget_cycles: 2
   preserve_curvature: true

@@ -118,7 +118,11 @@ ControlOutput BandController::compute(const Pose2D& robot, std::span<const Bubbl
        early_goal_turn(robot, band, goal_yaw, cur.linear_mps))) {
     const double e = goal_yaw ? angle_diff(*goal_yaw, robot.yaw_rad) : 0.0;
     out.heading_error_rad = e;
-    if (state_ == ControlState::kGoalReached || std::fabs(e) <= o_.yaw_goal_tolerance_rad) {
+    // Turned early (still rolling towards the goal): reached once inside the xy tolerance or
+    // stopped, not while still outside it and moving.
+    const bool arrived = to_end <= o_.xy_goal_tolerance_m || cur.linear_mps == 0.0;
+    if (state_ == ControlState::kGoalReached ||
+        (std::fabs(e) <= o_.yaw_goal_tolerance_rad && arrived)) {
       state_ = ControlState::kGoalReached;
       out.cmd = limit({0.0, 0.0}, cur, dt, o_.max_decel_mps2);
       const double dw = o_.max_turn_accel_radps2 * dt;

@@ -253,7 +253,8 @@ SafetyOutput SafetySupervisor::step(const SafetyInput& in) noexcept {
     clear_since_ns_ = now;
   }
   if (state_ == SafetyState::kHoldOff &&
-      (!holdoff_needed_ || now - clear_since_ns_ >= options_.recovery_holdoff_us * 1000)) {
+      ((!holdoff_needed_ && (armed_ || !options_.startup_holdoff)) ||
+       now - clear_since_ns_ >= options_.recovery_holdoff_us * 1000)) {
     state_ = SafetyState::kRunning;
     holdoff_needed_ = false;
     armed_ = true;

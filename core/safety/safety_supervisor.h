@@ -19,8 +19,8 @@
 //   it arrives. An input that was fresh once and went stale is a fault (a dead sensor, a
 //   stalled thread) and gets the hold-off; so does every other cause, at start-up too.
 // - Start-up: the supervisor starts stopped and allows motion once every input is fresh and the
-//   drivers are up (after the hold-off only if a fault was seen); what is missing before that
-//   first release is start-up, not a stop event.
+//   drivers are up, after the hold-off (startup_holdoff; without it, after the hold-off only if
+//   a fault was seen); what is missing before that first release is start-up, not a stop event.
 //
 // Pure and real-time safe: memory (the event log) is sized at construction; step() and the
 // accessors never allocate, lock, block or throw.
@@ -77,6 +77,11 @@ struct SafetyOptions {
   /// Every cause must stay clear this long before motion is allowed again — except inputs
   /// that have never been fresh (see the recovery rule above): their arrival is not waited on.
   std::int64_t recovery_holdoff_us = 500000;
+  /// The first release waits the hold-off too (a start is a recovery), whatever was missing.
+  /// false: the rule above applies from the start, and the robot starts in the cycle its last
+  /// input arrives. Default true: task5's person materialising at (2, 5) at t = 6 s touched the
+  /// robot that started 0.5 s sooner in 2 of 100 seeds (docs/benchmarks.md).
+  bool startup_holdoff = true;
 
   std::size_t event_log_capacity = 64;
   /// The latency goal, in control cycles: stops slower than this are counted.

@@ -424,6 +424,7 @@ void read_all(Ctx& ctx, const YAML::Node& root, Config& c) {
     s.number("localization_max_age_ms", f.localization_max_age_ms, positive(5000.0));
     s.integer("deadline_miss_streak", f.deadline_miss_streak, 1, 1000);
     s.number("recovery_holdoff_ms", f.recovery_holdoff_ms, nonneg(60000.0));
+    s.flag("startup_holdoff", f.startup_holdoff);
     s.integer("event_log_capacity", f.event_log_capacity, 1, 100000);
     s.integer("stop_latency_budget_cycles", f.stop_latency_budget_cycles, 1, 100);
     s.flag("preserve_curvature", f.preserve_curvature);
@@ -805,6 +806,7 @@ safety::SafetyOptions safety_options(const Config& c) {
   o.localization_max_age_us = us(c.safety.localization_max_age_ms);
   o.deadline_miss_streak = c.safety.deadline_miss_streak;
   o.recovery_holdoff_us = us(c.safety.recovery_holdoff_ms);
+  o.startup_holdoff = c.safety.startup_holdoff;
   o.event_log_capacity = static_cast<std::size_t>(c.safety.event_log_capacity);
   o.stop_latency_budget_cycles = c.safety.stop_latency_budget_cycles;
   return o;

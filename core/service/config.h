@@ -145,6 +145,7 @@ struct SafetyConfig {
   double localization_max_age_ms = 250.0;
   int deadline_miss_streak = 3;
   double recovery_holdoff_ms = 500.0;
+  bool startup_holdoff = true;  ///< the first release waits the hold-off too (see SafetyOptions)
   int event_log_capacity = 64;
   int stop_latency_budget_cycles = 2;
   bool preserve_curvature = true;

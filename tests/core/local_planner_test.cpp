@@ -721,6 +721,25 @@ TEST(LocalPlannerGoalApproach, TheGoalTurnStartsRollingOnBothSidesOfTheStopPoint
   EXPECT_EQ(at(off, 2.795, pi / 2).state, ControlState::kFollowing);
   EXPECT_EQ(at(o, 2.795, 0.05).state, ControlState::kFollowing);
   EXPECT_EQ(at(o, 2.795, std::nullopt).state, ControlState::kFollowing);
+  // Turned early and within the yaw tolerance while still rolling outside the xy tolerance:
+  // not reached yet (the navigator would find it outside its tolerance); stopped, it is.
+  BandController ctl(o);
+  const auto band = straight_band(2.795, 3.0, 0.0);
+  ctl.compute({2.795, 0.0, 0.0}, band, true, true, pi / 2, {0.5, 0.0}, 0.0, 0.01);
+  ctl.compute({2.795, 0.0, 0.0}, band, true, true, pi / 2, {0.5, 0.0}, 0.0, 0.01);
+  ASSERT_EQ(ctl.state(), ControlState::kTurningAtGoal);
+  EXPECT_EQ(ctl.compute({2.85, 0.0, pi / 2 - 0.05}, band, true, true, pi / 2, {0.3, 0.0}, 0.0, 0.01)
+                .state,
+            ControlState::kTurningAtGoal);
+  EXPECT_EQ(ctl.compute({2.92, 0.0, pi / 2 - 0.05}, band, true, true, pi / 2, {0.2, 0.0}, 0.0, 0.01)
+                .state,
+            ControlState::kGoalReached);
+  BandController stopped(o);
+  stopped.compute({2.795, 0.0, 0.0}, band, true, true, pi / 2, {0.5, 0.0}, 0.0, 0.01);
+  stopped.compute({2.795, 0.0, 0.0}, band, true, true, pi / 2, {0.5, 0.0}, 0.0, 0.01);
+  EXPECT_EQ(
+      stopped.compute({2.85, 0.0, pi / 2 - 0.05}, band, true, true, pi / 2, {}, 0.0, 0.01).state,
+      ControlState::kGoalReached);
 }
 
 // From rest at the origin along x to the goal (3, 0) with heading +π/2, on a base that lags

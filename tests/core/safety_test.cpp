@@ -58,7 +58,35 @@ class SafetyTest : public ::testing::Test {
   bool fresh_loc = true;
 };
 
-TEST_F(SafetyTest, StartsStoppedAndRunsOnceEveryInputIsFresh) {
+TEST_F(SafetyTest, StartsStoppedAndReleasesAfterTheHoldOff) {
+  // The default (startup_holdoff): the start waits the hold-off, as a recovery.
+  in.requested = {0.5, 0.0};
+  auto o = step();
+  EXPECT_EQ(o.state, SafetyState::kHoldOff);  // fresh data from the first cycle
+  EXPECT_EQ(o.command, VelocityCommand{});
+  const std::int64_t t0 = now;
+  while (now + kCycle < t0 + opt.recovery_holdoff_us * 1000) {
+    o = step();
+    ASSERT_EQ(o.command, VelocityCommand{});
+  }
+  EXPECT_EQ(sup->state(), SafetyState::kHoldOff);
+  o = step();
+  EXPECT_EQ(o.state, SafetyState::kRunning);
+  EXPECT_NEAR(o.command.v_mps, opt.max_accel_mps2 * 0.01, 1e-12);  // ramps up from zero
+  EXPECT_EQ(sup->stats().stops, 0u);                               // start-up is not a stop
+  EXPECT_EQ(sup->event_count(), 0u);
+}
+
+// The start without the hold-off (startup_holdoff = false): inputs still arriving are no fault.
+class SafetyStartTest : public SafetyTest {
+ protected:
+  void SetUp() override {
+    opt.startup_holdoff = false;
+    make();
+  }
+};
+
+TEST_F(SafetyStartTest, StartsStoppedAndRunsOnceEveryInputIsFresh) {
   // Before the first cycle it is stopped; fresh data and no fault from the first cycle on: an
   // input arriving is no fault recovered from, so no hold-off.
   EXPECT_EQ(sup->state(), SafetyState::kStopped);
@@ -70,7 +98,7 @@ TEST_F(SafetyTest, StartsStoppedAndRunsOnceEveryInputIsFresh) {
   EXPECT_EQ(sup->event_count(), 0u);
 }
 
-TEST_F(SafetyTest, InputsArrivingAtStartUpReleaseInTheCycleTheLastArrives) {
+TEST_F(SafetyStartTest, InputsArrivingAtStartUpReleaseInTheCycleTheLastArrives) {
   in.requested = {0.5, 0.0};
   fresh_loc = false;  // localization converges after odometry and laser
   for (int i = 0; i < 20; ++i) {
@@ -90,7 +118,20 @@ TEST_F(SafetyTest, InputsArrivingAtStartUpReleaseInTheCycleTheLastArrives) {
   EXPECT_EQ(sup->event_count(), 0u);
 }
 
-TEST_F(SafetyTest, InputFreshOnceThenStaleAtStartUpNeedsTheHoldOff) {
+TEST_F(SafetyTest, WithTheStartUpHoldOffInputsArrivingLateStillWaitIt) {
+  in.requested = {0.5, 0.0};
+  fresh_loc = false;
+  for (int i = 0; i < 20; ++i) ASSERT_EQ(step().state, SafetyState::kStopped);
+  fresh_loc = true;
+  auto o = step();
+  EXPECT_EQ(o.state, SafetyState::kHoldOff);
+  o = step(opt.recovery_holdoff_us * 1000 - 1);
+  EXPECT_EQ(o.state, SafetyState::kHoldOff);
+  o = step(1);
+  EXPECT_EQ(o.state, SafetyState::kRunning);
+}
+
+TEST_F(SafetyStartTest, InputFreshOnceThenStaleAtStartUpNeedsTheHoldOff) {
   // Odometry arrives, then stops before the laser's first scan: the odometry recovering is a
   // recovery from a fault, not an arrival, although motion was never allowed yet.
   in.requested = {0.5, 0.0};
@@ -113,7 +154,7 @@ TEST_F(SafetyTest, InputFreshOnceThenStaleAtStartUpNeedsTheHoldOff) {
   EXPECT_EQ(sup->event_count(), 0u);  // before the first release: start-up, not logged
 }
 
-TEST_F(SafetyTest, FaultAtStartUpNeedsTheHoldOff) {
+TEST_F(SafetyStartTest, FaultAtStartUpNeedsTheHoldOff) {
   // A driver fault while the inputs are still arriving: the hold-off runs once it clears.
   in.requested = {0.5, 0.0};
   fresh_laser = false;
@@ -130,7 +171,7 @@ TEST_F(SafetyTest, FaultAtStartUpNeedsTheHoldOff) {
   EXPECT_EQ(o.state, SafetyState::kRunning);
 }
 
-TEST_F(SafetyTest, DriversComingUpAtStartUpNeedNoHoldOff) {
+TEST_F(SafetyStartTest, DriversComingUpAtStartUpNeedNoHoldOff) {
   // The base's start-up (no status yet, the driver's hold on its first status): stopped while
   // it lasts, running in the cycle it ends, when the caller says the drivers are starting ...
   in.requested = {0.5, 0.0};
@@ -161,7 +202,7 @@ TEST_F(SafetyTest, DriversComingUpAtStartUpNeedNoHoldOff) {
   EXPECT_EQ(o.state, SafetyState::kRunning);
 }
 
-TEST_F(SafetyTest, LocalizationRequiredLaterIsAwaitedWithoutTheHoldOff) {
+TEST_F(SafetyStartTest, LocalizationRequiredLaterIsAwaitedWithoutTheHoldOff) {
   // A mapping tour ends and navigation starts: localization becomes required before its first
   // estimate. The robot stops (a logged event: it had been running) and runs again when the
   // estimate arrives, without the hold-off; a second loss of it is a fault.
@@ -185,7 +226,7 @@ TEST_F(SafetyTest, LocalizationRequiredLaterIsAwaitedWithoutTheHoldOff) {
   EXPECT_EQ(step().state, SafetyState::kHoldOff);
 }
 
-TEST_F(SafetyTest, StaleInputAfterRunningNeedsTheHoldOff) {
+TEST_F(SafetyStartTest, StaleInputAfterRunningNeedsTheHoldOff) {
   arm();
   fresh_laser = false;
   step(opt.laser_max_age_us * 1000 + 1);
