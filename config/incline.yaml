@@ -80,6 +80,7 @@ safety:
   localization_max_age_ms: 250
   deadline_miss_streak: 3
   recovery_holdoff_ms: 500
+  startup_holdoff: true          # the start waits the hold-off too; false: not for inputs still arriving (task5 unsafe: docs/benchmarks.md)
   event_log_capacity: 64
   stop_latency_budget_cycles: 2
   preserve_curvature: true

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 namespace incline::core {
 namespace {
@@ -65,6 +66,28 @@ VelocityCommand BandController::limit(const VelocityCommand& want, const Velocit
   return out;
 }
 
+bool BandController::early_goal_turn(const Pose2D& robot, std::span<const Bubble> band,
+                                     std::optional<double> goal_yaw, double v) const noexcept {
+  if (o_.early_goal_turn_lag_s < 0.0 || !goal_yaw || state_ != ControlState::kFollowing ||
+      !(v > 0.0)) {
+    return false;
+  }
+  if (std::fabs(angle_diff(*goal_yaw, robot.yaw_rad)) <= o_.yaw_goal_tolerance_rad) return false;
+  const Point2D end = band.back().center;
+  if (dist(point_along(band, o_.lookahead_m), end) > 1e-9) return false;  // not the last stretch
+  // The stop must end inside the tolerance whether the base lags the command or follows it at
+  // once: the roll is v²/(2a), plus up to v·lag.
+  const double a = o_.max_decel_mps2;
+  const double bend_m = o_.max_turn_accel_radps2 * v * v * v * v / (24.0 * a * a * a);
+  auto stop_ok = [&](double roll_m) {
+    const Point2D stop{robot.x_m + roll_m * std::cos(robot.yaw_rad),
+                       robot.y_m + roll_m * std::sin(robot.yaw_rad)};
+    return dist(stop, end) + bend_m <= o_.xy_goal_tolerance_m;
+  };
+  const double roll_m = v * v / (2.0 * a);
+  return stop_ok(roll_m) && stop_ok(roll_m + v * o_.early_goal_turn_lag_s);
+}
+
 ControlOutput BandController::compute(const Pose2D& robot, std::span<const Bubble> band,
                                       bool band_ok, bool band_ends_at_goal,
                                       std::optional<double> goal_yaw, const VelocityCommand& cur,
@@ -91,10 +114,15 @@ ControlOutput BandController::compute(const Pose2D& robot, std::span<const Bubbl
   // Goal region: once inside, stay (no chasing the tolerance as the robot turns).
   if (band_ends_at_goal &&
       (to_end <= o_.xy_goal_tolerance_m || state_ == ControlState::kTurningAtGoal ||
-       state_ == ControlState::kGoalReached)) {
+       state_ == ControlState::kGoalReached ||
+       early_goal_turn(robot, band, goal_yaw, cur.linear_mps))) {
     const double e = goal_yaw ? angle_diff(*goal_yaw, robot.yaw_rad) : 0.0;
     out.heading_error_rad = e;
-    if (state_ == ControlState::kGoalReached || std::fabs(e) <= o_.yaw_goal_tolerance_rad) {
+    // Turned early (still rolling towards the goal): reached once inside the xy tolerance or
+    // stopped, not while still outside it and moving.
+    const bool arrived = to_end <= o_.xy_goal_tolerance_m || cur.linear_mps == 0.0;
+    if (state_ == ControlState::kGoalReached ||
+        (std::fabs(e) <= o_.yaw_goal_tolerance_rad && arrived)) {
       state_ = ControlState::kGoalReached;
       out.cmd = limit({0.0, 0.0}, cur, dt, o_.max_decel_mps2);
       const double dw = o_.max_turn_accel_radps2 * dt;
@@ -139,7 +167,17 @@ ControlOutput BandController::compute(const Pose2D& robot, std::span<const Bubbl
   // Forward speed falls with the heading error; the turn follows the error.
   const double v = vmax * std::max(0.0, std::cos(e)) *
                    std::max(0.0, 1.0 - std::fabs(e) / o_.rotate_in_place_above_rad * 0.5);
-  const double w = o_.heading_gain * e;
+  double w = o_.heading_gain * e;
+  if (band_ends_at_goal && goal_yaw && o_.goal_approach_miss_fraction > 0.0 &&
+      dist(carrot, end) <= 1e-9) {
+    // Straight on from here passes the goal at to_end·|sin e| (ahead only: |e| < π/2).
+    const double turn_to_goal = angle_diff(*goal_yaw, robot.yaw_rad);
+    const double miss_m = to_end * std::fabs(std::sin(e));
+    if (w * turn_to_goal < 0.0 && std::fabs(e) < 0.5 * std::numbers::pi &&
+        miss_m <= o_.goal_approach_miss_fraction * o_.xy_goal_tolerance_m) {
+      w = 0.0;
+    }
+  }
   out.cmd = limit({v, w}, cur, dt, o_.max_decel_mps2);
   out.state = state_;
   return out;
