@@ -593,7 +593,7 @@ bool Amcl::cluster_stats(int root, const Pose2D* predicted, Pose2D& mean,
   return true;
 }
 
-int Amcl::compute_estimate(int beams, const Pose2D& odom) noexcept {
+Amcl::JumpVerdict Amcl::compute_estimate(int beams, const Pose2D& odom) noexcept {
   // Bins of the particles, then connected components of adjacent occupied bins.
   bins_.clear();
   for (int i = 0; i < n_; ++i) {
@@ -659,17 +659,17 @@ int Amcl::compute_estimate(int beams, const Pose2D& odom) noexcept {
       best = b;
     }
   }
-  if (best < 0) return 0;
+  if (best < 0) return JumpVerdict::kFollowed;
   for (int i = 0; i < n_; ++i) {
     const auto ui = static_cast<std::size_t>(i);
     bin_of_[ui] = root(bin_of_[ui]);
   }
   Pose2D mean;
   Eigen::Matrix3d cov;
-  if (!cluster_stats(best, nullptr, mean, cov)) return 0;
+  if (!cluster_stats(best, nullptr, mean, cov)) return JumpVerdict::kFollowed;
 
   // Continuity gate (see AmclOptions::jump_gate_xy_m).
-  int verdict = 0;
+  JumpVerdict verdict = JumpVerdict::kFollowed;
   double chosen_w = best_w;
   if (tracking_ && beams > 0 && o_.jump_gate_xy_m > 0.0) {
     const Pose2D predicted = compose(estimate_.pose, between(estimate_.odom, odom));
@@ -696,11 +696,11 @@ int Amcl::compute_estimate(int beams, const Pose2D& odom) noexcept {
       // tracked pose).
       far_streak_ = match_fraction(mean, beams) >= match_tracked ? far_streak_ + 1 : 0;
       if (match_tracked < o_.lost_match_fraction || far_streak_ >= o_.jump_confirm_updates) {
-        verdict = 2;  // a kidnap, or a far hypothesis that has held: follow it
+        verdict = JumpVerdict::kTaken;  // a kidnap, or a far hypothesis that has held: follow it
         far_streak_ = 0;
         ++relocalizations_;
       } else {
-        verdict = 1;
+        verdict = JumpVerdict::kRejected;
         ++jumps_rejected_;
         disputed_pred_ = predicted;
         mean = t_mean;
@@ -726,7 +726,7 @@ int Amcl::compute_estimate(int beams, const Pose2D& odom) noexcept {
     estimate_.health = LocalizationHealth::kLost;
     tracking_ = false;  // nothing left to be continuous with: let the recovery take any cluster
     far_streak_ = 0;
-  } else if (verdict == 1 || sigma_xy > o_.localized_max_sigma_xy_m ||
+  } else if (verdict == JumpVerdict::kRejected || sigma_xy > o_.localized_max_sigma_xy_m ||
              sigma_yaw > o_.localized_max_sigma_yaw_rad || chosen_w < 0.5) {
     estimate_.health = LocalizationHealth::kUncertain;
   } else {
@@ -781,9 +781,9 @@ AmclUpdateResult Amcl::update(const Pose2D& odom, const LaserScan& scan, double 
     return r;
   }
   update_recovery_averages(sensor_update(beams, range_max, r.temper));
-  const int verdict = compute_estimate(beams, odom);
-  r.jump_rejected = verdict == 1;
-  r.relocalized = verdict == 2;
+  const JumpVerdict verdict = compute_estimate(beams, odom);
+  r.jump_rejected = verdict == JumpVerdict::kRejected;
+  r.relocalized = verdict == JumpVerdict::kTaken;
   estimate_.odom = odom;
   // Resample on schedule, and right after a tempered update: the scan said much more than
   // the cloud's spread allows, and waiting would compound the weights below the ESS target.

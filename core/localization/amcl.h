@@ -208,8 +208,13 @@ class Amcl {
   double random_fraction() const noexcept;
   int resample(double p_random) noexcept;
   void resample_disputed() noexcept;
-  // Returns the gate's verdict: 0 followed the heaviest cluster, 1 rejected a jump, 2 took one.
-  int compute_estimate(int beams, const Pose2D& odom) noexcept;
+  /// The continuity gate's verdict on an update's heaviest cluster.
+  enum class JumpVerdict : std::uint8_t {
+    kFollowed,  ///< near the prediction (or the gate is not armed): the estimate
+    kRejected,  ///< a jump, not followed (yet): the estimate stays on the tracked pose
+    kTaken,     ///< a jump followed: confirmed, or the tracked pose stopped matching
+  };
+  JumpVerdict compute_estimate(int beams, const Pose2D& odom) noexcept;
   bool cluster_stats(int root, const Pose2D* predicted, Pose2D& mean,
                      Eigen::Matrix3d& cov) const noexcept;
   [[nodiscard]] bool near_prediction(const Pose2D& p, const Pose2D& predicted) const noexcept;
