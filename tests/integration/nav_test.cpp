@@ -4,8 +4,10 @@
 #include <algorithm>
 #include <filesystem>
 #include <string>
+#include <system_error>
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include "core/controller/map_bundle.h"
 #include "core/controller/nav_run.h"
@@ -20,13 +22,19 @@ const std::string kTasks = std::string(INCLINE_SOURCE_DIR) + "/config/tasks/";
 
 const MapBundle& truth_maps() {
   static const MapBundle maps = [] {
-    const std::string dir = (fs::temp_directory_path() / "incline_nav_test_truth").string();
+    // One directory per process: ctest runs each test in its own process, several at once
+    // (and other trees' runs may share /tmp); a shared one could be read half-written.
+    const std::string dir =
+        (fs::temp_directory_path() / ("incline_nav_test_truth_" + std::to_string(::getpid())))
+            .string();
     auto task = drivers::sim::load_task(kTasks + "task1_ground.yaml");
     EXPECT_TRUE(task) << task.error();
     auto w = write_truth_map_dir(task->world, dir);
     EXPECT_TRUE(w) << w.error();
     auto b = load_map_bundle(dir);
     EXPECT_TRUE(b) << b.error();
+    std::error_code ec;
+    fs::remove_all(dir, ec);
     return std::move(*b);
   }();
   return maps;
