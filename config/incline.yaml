@@ -153,6 +153,14 @@ localization:                  # AMCL, names as in ROS amcl
   max_occ_dist_m: 2.0
   initial_std_xy_m: 0.25
   initial_std_yaw_rad: 0.2
+  # Continuity gate: once localized, a heaviest cluster this far from where odometry carries
+  # the estimate is a jump (a person hiding part of the scan), followed only after it stays
+  # the heaviest, matching the scan as well, for jump_confirm_updates updates (or at once when
+  # the tracked pose no longer matches: a kidnap).
+  jump_gate_xy_m: 0.5          # 0: gate off
+  jump_gate_yaw_rad: 0.5
+  jump_confirm_updates: 3
+  jump_keep_fraction: 0.5      # share of a disputed resampling kept on the tracked pose
   seed: 1
 
 costmap:                       # the paper's 3 m x 4 m rolling window

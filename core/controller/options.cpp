@@ -94,6 +94,10 @@ ControllerOptions controller_options(const service::Config& c, Mode mode) {
   o.amcl.laser.max_occ_dist_m = l.max_occ_dist_m;
   o.amcl.laser.range_max_m = r.laser.max_range_m;
   o.amcl.laser_in_base = laser_in_base(o.mounts);
+  o.amcl.jump_gate_xy_m = l.jump_gate_xy_m;
+  o.amcl.jump_gate_yaw_rad = l.jump_gate_yaw_rad;
+  o.amcl.jump_confirm_updates = l.jump_confirm_updates;
+  o.amcl.jump_keep_fraction = l.jump_keep_fraction;
   o.amcl.seed = l.seed;
   o.initial_std_xy_m = l.initial_std_xy_m;
   o.initial_std_yaw_rad = l.initial_std_yaw_rad;

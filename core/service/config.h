@@ -226,6 +226,11 @@ struct LocalizationConfig {
   double max_occ_dist_m = 2.0;
   double initial_std_xy_m = 0.25;
   double initial_std_yaw_rad = 0.2;
+  // The continuity gate (core/localization/amcl.h: AmclOptions, same names).
+  double jump_gate_xy_m = 0.5;
+  double jump_gate_yaw_rad = 0.5;
+  int jump_confirm_updates = 3;
+  double jump_keep_fraction = 0.5;
   std::uint64_t seed = 1;
   friend bool operator==(const LocalizationConfig&, const LocalizationConfig&) = default;
 };

@@ -52,6 +52,35 @@ TEST(ControllerOptions, KeepClearMoverPathFieldsReachTheFilter) {
   EXPECT_DOUBLE_EQ(k.mover_reacquire_m, 0.4);
 }
 
+TEST(ControllerOptions, LocalizationJumpGateReachesAmcl) {
+  const auto c = parse_ok(
+      "localization:\n  jump_gate_xy_m: 0.7\n  jump_gate_yaw_rad: 0.4\n"
+      "  jump_confirm_updates: 5\n  jump_keep_fraction: 0.3\n");
+  const auto a = controller_options(c, Mode::kNavigate).amcl;
+  EXPECT_DOUBLE_EQ(a.jump_gate_xy_m, 0.7);
+  EXPECT_DOUBLE_EQ(a.jump_gate_yaw_rad, 0.4);
+  EXPECT_EQ(a.jump_confirm_updates, 5);
+  EXPECT_DOUBLE_EQ(a.jump_keep_fraction, 0.3);
+  // The file's defaults are AMCL's own.
+  const auto d = controller_options(service::Config{}, Mode::kNavigate).amcl;
+  const AmclOptions own;
+  EXPECT_DOUBLE_EQ(d.jump_gate_xy_m, own.jump_gate_xy_m);
+  EXPECT_DOUBLE_EQ(d.jump_gate_yaw_rad, own.jump_gate_yaw_rad);
+  EXPECT_EQ(d.jump_confirm_updates, own.jump_confirm_updates);
+  EXPECT_DOUBLE_EQ(d.jump_keep_fraction, own.jump_keep_fraction);
+  // The ranges' edges: the file accepts what AMCL accepts, and not beyond.
+  for (const char* bad :
+       {"localization:\n  jump_confirm_updates: 0\n", "localization:\n  jump_gate_yaw_rad: 0\n",
+        "localization:\n  jump_keep_fraction: 1.01\n", "localization:\n  jump_gate_xy_m: -0.1\n"}) {
+    EXPECT_FALSE(
+        service::parse_config(bad, "t.yaml", std::string(INCLINE_SOURCE_DIR) + "/config").ok())
+        << bad;
+  }
+  EXPECT_TRUE(parse_ok("localization:\n  jump_gate_xy_m: 0\n  jump_confirm_updates: 1\n"
+                       "  jump_keep_fraction: 0\n")
+                  .localization.jump_gate_xy_m == 0.0);
+}
+
 TEST(ControllerOptions, DefaultsAreTheFiltersOwn) {
   // The file's defaults are the filter's built-in ones (config/incline.yaml equals Config{},
   // checked by the config test), so a run without the section behaves as before it existed.
