@@ -42,6 +42,12 @@ class SafetyTest : public ::testing::Test {
     for (int i = 0; i < 1000 && sup->state() != SafetyState::kRunning; ++i) step();
     ASSERT_EQ(sup->state(), SafetyState::kRunning);
   }
+  /// From the cycle that entered the hold-off: still held 1 ns before it ends, running at
+  /// its end.
+  void expect_hold_off_then_running() {
+    EXPECT_EQ(step(opt.recovery_holdoff_us * 1000 - 1).state, SafetyState::kHoldOff);
+    EXPECT_EQ(step(1).state, SafetyState::kRunning);
+  }
   /// Drives with `cmd` until the output settles there (under the acceleration limits).
   void settle(VelocityCommand cmd) {
     in.requested = cmd;
@@ -125,10 +131,7 @@ TEST_F(SafetyTest, WithTheStartUpHoldOffInputsArrivingLateStillWaitIt) {
   fresh_loc = true;
   auto o = step();
   EXPECT_EQ(o.state, SafetyState::kHoldOff);
-  o = step(opt.recovery_holdoff_us * 1000 - 1);
-  EXPECT_EQ(o.state, SafetyState::kHoldOff);
-  o = step(1);
-  EXPECT_EQ(o.state, SafetyState::kRunning);
+  expect_hold_off_then_running();
 }
 
 TEST_F(SafetyStartTest, InputFreshOnceThenStaleAtStartUpNeedsTheHoldOff) {
@@ -165,10 +168,7 @@ TEST_F(SafetyStartTest, FaultAtStartUpNeedsTheHoldOff) {
   fresh_laser = true;
   auto o = step();
   EXPECT_EQ(o.state, SafetyState::kHoldOff);
-  o = step(opt.recovery_holdoff_us * 1000 - 1);
-  EXPECT_EQ(o.state, SafetyState::kHoldOff);
-  o = step(1);
-  EXPECT_EQ(o.state, SafetyState::kRunning);
+  expect_hold_off_then_running();
 }
 
 TEST_F(SafetyStartTest, DriversComingUpAtStartUpNeedNoHoldOff) {
@@ -196,10 +196,7 @@ TEST_F(SafetyStartTest, DriversComingUpAtStartUpNeedNoHoldOff) {
   in.drivers_starting = false;
   o = step();
   EXPECT_EQ(o.state, SafetyState::kHoldOff);
-  o = step(opt.recovery_holdoff_us * 1000 - 1);
-  EXPECT_EQ(o.state, SafetyState::kHoldOff);
-  o = step(1);
-  EXPECT_EQ(o.state, SafetyState::kRunning);
+  expect_hold_off_then_running();
 }
 
 TEST_F(SafetyStartTest, LocalizationRequiredLaterIsAwaitedWithoutTheHoldOff) {
@@ -234,10 +231,7 @@ TEST_F(SafetyStartTest, StaleInputAfterRunningNeedsTheHoldOff) {
   fresh_laser = true;
   auto o = step();
   EXPECT_EQ(o.state, SafetyState::kHoldOff);
-  o = step(opt.recovery_holdoff_us * 1000 - 1);
-  EXPECT_EQ(o.state, SafetyState::kHoldOff);
-  o = step(1);
-  EXPECT_EQ(o.state, SafetyState::kRunning);
+  expect_hold_off_then_running();
   EXPECT_EQ(sup->event(0).released_ns, now);
 }
 
