@@ -192,6 +192,10 @@ local_planner:                 # Elastic Band, names as in eband_local_planner
   slope_edge_clearance_m: 0.10   # on a slope the speed rule counts the free radius this much more
   slope_edge_min_pitch_rad: 0.035  # ... from this pitch (2 deg)
   yaw_goal_tolerance_rad: 0.18   # the final turn ends inside this (at most 0.6 x navigator's)
+  goal_approach_miss_fraction: 0.5  # last stretch: no turning away from the goal heading while
+                                    # straight on passes within this x xy tolerance (0: off)
+  early_goal_turn_lag_s: 0.1     # the goal turn starts while braking once a stop, with this much
+                                 # base lag, ends inside the xy tolerance (negative: off)
 
 keep_clear:                    # people walking into the robot or its way (core/local_planner/keep_clear.h)
   enabled: true

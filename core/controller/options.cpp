@@ -153,6 +153,8 @@ ControllerOptions controller_options(const service::Config& c, Mode mode) {
   ctl.goal_stop_short_m = 0.5 * ctl.xy_goal_tolerance_m;
   ctl.yaw_goal_tolerance_rad =
       std::min(lp.yaw_goal_tolerance_rad, 0.6 * c.navigator.default_tolerance_yaw_rad);
+  ctl.goal_approach_miss_fraction = lp.goal_approach_miss_fraction;
+  ctl.early_goal_turn_lag_s = lp.early_goal_turn_lag_s;
 
   // Keeping clear of people; its footprint and limits come from the band and the controller
   // (LocalPlanner::init).

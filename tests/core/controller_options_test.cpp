@@ -138,6 +138,32 @@ TEST(ControllerOptionsTurns, LocalPlannerTurnAndRampFieldsReachTheController) {
   EXPECT_DOUBLE_EQ(ctl.slope_edge_clearance_m, 0.05);
   EXPECT_DOUBLE_EQ(ctl.slope_edge_min_pitch_rad, 0.05);
   EXPECT_DOUBLE_EQ(ctl.yaw_goal_tolerance_rad, 0.12);
+  const auto ctl2 =
+      controller_options(parse_ok("local_planner:\n  goal_approach_miss_fraction: 0.3\n"
+                                  "  early_goal_turn_lag_s: -1\n"),
+                         Mode::kNavigate)
+          .local_planner.control;
+  EXPECT_DOUBLE_EQ(ctl2.goal_approach_miss_fraction, 0.3);
+  EXPECT_DOUBLE_EQ(ctl2.early_goal_turn_lag_s, -1.0);
+  const BandControllerOptions own;
+  const auto d = controller_options(service::Config{}, Mode::kNavigate).local_planner.control;
+  EXPECT_DOUBLE_EQ(d.goal_approach_miss_fraction, own.goal_approach_miss_fraction);
+  EXPECT_DOUBLE_EQ(d.early_goal_turn_lag_s, own.early_goal_turn_lag_s);
+  for (const char* bad : {"local_planner:\n  goal_approach_miss_fraction: 1.01\n",
+                          "local_planner:\n  goal_approach_miss_fraction: -0.01\n",
+                          "local_planner:\n  early_goal_turn_lag_s: 1.01\n"}) {
+    EXPECT_FALSE(
+        service::parse_config(bad, "t.yaml", std::string(INCLINE_SOURCE_DIR) + "/config").ok())
+        << bad;
+  }
+  // The edges the file accepts initialise the local planner.
+  LocalPlanner lp;
+  const auto r =
+      lp.init(controller_options(parse_ok("local_planner:\n  goal_approach_miss_fraction: 1\n"
+                                          "  early_goal_turn_lag_s: 1\n"),
+                                 Mode::kNavigate)
+                  .local_planner);
+  EXPECT_TRUE(r.ok()) << (r.ok() ? "" : r.error());
   EXPECT_FALSE(service::parse_config("local_planner:\n  slope_edge_clearance_m: -0.1\n", "t.yaml",
                                      std::string(INCLINE_SOURCE_DIR) + "/config")
                    .ok());
