@@ -649,6 +649,12 @@ bool KeepClear::stop_path_free(const ClearanceMap& c, const Pose2D& robot, doubl
   return true;
 }
 
+bool KeepClear::speed_holds(const ClearanceMap& c, const Pose2D& robot, double dir, double v,
+                            std::span<const Bubble> path_ahead) const noexcept {
+  return stop_path_free(c, robot, dir, v) &&
+         (dir < 0.0 || path_ahead.empty() || normal_stop_m(v) <= band_length_m(path_ahead));
+}
+
 KeepClearOutput KeepClear::step(double now_s, const Pose2D& robot, const VelocityCommand& req,
                                 const VelocityCommand& cur, const ClearanceMap& c, double dt_s,
                                 std::span<const Bubble> path_ahead,
@@ -782,8 +788,7 @@ KeepClearOutput KeepClear::step_filter(double now_s, const Pose2D& robot,
       // and, forwards, within the band ahead (its end is the goal).
       const double dir = rq.linear_mps >= 0.0 ? 1.0 : -1.0;
       const double keep = dir * cur.linear_mps;
-      if (keep > dir * rq.linear_mps && stop_path_free(c, robot, dir, keep) &&
-          (dir < 0.0 || path_ahead.empty() || normal_stop_m(keep) <= band_length_m(path_ahead))) {
+      if (keep > dir * rq.linear_mps && speed_holds(c, robot, dir, keep, path_ahead)) {
         rq.linear_mps = dir * keep;
         out.cmd.linear_mps = rq.linear_mps;
       }
@@ -869,8 +874,7 @@ KeepClearOutput KeepClear::step_filter(double now_s, const Pose2D& robot,
     // braking for it is not slowing for the obstacle (held on, the robot overshot the goal).
     const double away_mps = dir * cur.linear_mps;
     if (way_out && away_mps > 0.0 && dir * want.linear_mps < away_mps &&
-        stop_path_free(c, robot, dir, away_mps) &&
-        (dir < 0.0 || path_ahead.empty() || normal_stop_m(away_mps) <= band_length_m(path_ahead))) {
+        speed_holds(c, robot, dir, away_mps, path_ahead)) {
       want.linear_mps = dir * away_mps;
       out.state = KeepClearState::kBackingOff;
     }

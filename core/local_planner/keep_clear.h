@@ -241,6 +241,11 @@ class KeepClear {
   /// reaction and a brake at brake_decel_mps2 — keeps the footprint stop_path_gap_m clear.
   bool stop_path_free(const ClearanceMap& c, const Pose2D& robot, double dir,
                       double v_mps) const noexcept;
+  /// Whether the robot may keep `v_mps` along `dir` over a slower request: a stop from it
+  /// straight on stays free (stop_path_free()) and, forwards, within the band ahead (its end
+  /// is the goal, or where the plan stops: braking for it is not slowing for an obstacle).
+  bool speed_holds(const ClearanceMap& c, const Pose2D& robot, double dir, double v_mps,
+                   std::span<const Bubble> path_ahead) const noexcept;
   /// The filter itself; `want_stop` says whether the command it wants has zero forward
   /// speed or the other way (what step() may drop at once in an emergency).
   KeepClearOutput step_filter(double now_s, const Pose2D& robot, const VelocityCommand& requested,

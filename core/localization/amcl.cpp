@@ -472,6 +472,15 @@ int Amcl::resample(double p_random) noexcept {
   return n_out;
 }
 
+int Amcl::append_counted(int j) noexcept {
+  for (int i = 0; i < n_; ++i) {
+    for (int c = counts_[static_cast<std::size_t>(i)]; c > 0; --c) {
+      poses_next_[static_cast<std::size_t>(j++)] = poses_[static_cast<std::size_t>(i)];
+    }
+  }
+  return j;
+}
+
 void Amcl::resample_disputed() noexcept {
   // The kept share from the particles within the gate of the prediction (by their weights, or
   // evenly if the scan left them none), loglik_ serving as scratch for those weights.
@@ -493,11 +502,7 @@ void Amcl::resample_disputed() noexcept {
       }
     }
     systematic_counts(loglik_.data(), n_, n_keep, rng_.uniform(), counts_.data());
-    for (int i = 0; i < n_; ++i) {
-      for (int c = counts_[static_cast<std::size_t>(i)]; c > 0; --c) {
-        poses_next_[static_cast<std::size_t>(j++)] = poses_[static_cast<std::size_t>(i)];
-      }
-    }
+    j = append_counted(j);
   } else if (n_keep > 0) {
     // No particle is left there: re-seed the tracked pose around the prediction, with the
     // spread the estimate had.
@@ -514,11 +519,7 @@ void Amcl::resample_disputed() noexcept {
     }
   }
   systematic_counts(weights_.data(), n_, n_ - j, rng_.uniform(), counts_.data());
-  for (int i = 0; i < n_; ++i) {
-    for (int c = counts_[static_cast<std::size_t>(i)]; c > 0; --c) {
-      poses_next_[static_cast<std::size_t>(j++)] = poses_[static_cast<std::size_t>(i)];
-    }
-  }
+  j = append_counted(j);
   poses_.swap(poses_next_);
   for (int i = 0; i < n_; ++i) weights_[static_cast<std::size_t>(i)] = 1.0 / n_;
 }

@@ -208,6 +208,9 @@ class Amcl {
   double random_fraction() const noexcept;
   int resample(double p_random) noexcept;
   void resample_disputed() noexcept;
+  /// Appends counts_[i] copies of each particle i to poses_next_ from index `j`; returns the
+  /// index after the last.
+  int append_counted(int j) noexcept;
   /// The continuity gate's verdict on an update's heaviest cluster.
   enum class JumpVerdict : std::uint8_t {
     kFollowed,  ///< near the prediction (or the gate is not armed): the estimate
