@@ -155,6 +155,9 @@ ControllerOptions controller_options(const service::Config& c, Mode mode) {
       std::min(lp.yaw_goal_tolerance_rad, 0.6 * c.navigator.default_tolerance_yaw_rad);
   ctl.goal_approach_miss_fraction = lp.goal_approach_miss_fraction;
   ctl.early_goal_turn_lag_s = lp.early_goal_turn_lag_s;
+  // The dead band stays below the angle that starts a turn in place (the factor's other end).
+  ctl.heading_slow_deadband_rad =
+      std::min(lp.heading_slow_deadband_rad, 0.5 * ctl.rotate_in_place_above_rad);
 
   // Keeping clear of people; its footprint and limits come from the band and the controller
   // (LocalPlanner::init).

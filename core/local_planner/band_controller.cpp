@@ -164,9 +164,10 @@ ControlOutput BandController::compute(const Pose2D& robot, std::span<const Bubbl
   const double short_m = band_ends_at_goal ? o_.goal_stop_short_m : 0.0;
   vmax = std::min(vmax, std::sqrt(2.0 * o_.max_decel_mps2 * std::max(0.0, to_end - short_m)));
   out.speed_limit_mps = vmax;
-  // Forward speed falls with the heading error; the turn follows the error.
-  const double v = vmax * std::max(0.0, std::cos(e)) *
-                   std::max(0.0, 1.0 - std::fabs(e) / o_.rotate_in_place_above_rad * 0.5);
+  // Forward speed falls with the heading error beyond the dead band; the turn follows the error.
+  const double d = o_.heading_slow_deadband_rad;
+  const double beyond = std::max(0.0, std::fabs(e) - d) / (o_.rotate_in_place_above_rad - d);
+  const double v = vmax * std::max(0.0, std::cos(e)) * std::max(0.0, 1.0 - 0.5 * beyond);
   double w = o_.heading_gain * e;
   if (band_ends_at_goal && goal_yaw && o_.goal_approach_miss_fraction > 0.0 &&
       dist(carrot, end) <= 1e-9) {

@@ -25,6 +25,11 @@ Expected<void> LocalPlanner::init(const LocalPlannerOptions& o) {
   if (!(c.rotate_in_place_until_rad < c.rotate_in_place_above_rad)) {
     return Error{"band controller: rotate_in_place_until_rad must be < rotate_in_place_above_rad"};
   }
+  if (!(c.heading_slow_deadband_rad >= 0.0 &&
+        c.heading_slow_deadband_rad < c.rotate_in_place_above_rad)) {
+    return Error{
+        "band controller: heading_slow_deadband_rad must be in [0, rotate_in_place_above_rad)"};
+  }
   if (!(c.lookahead_m > 0.0) || !(c.slow_clearance_m > c.stop_clearance_m) ||
       !(c.max_slope_rad > 0.0) || !(c.slope_speed_factor > 0.0 && c.slope_speed_factor <= 1.0)) {
     return Error{"band controller: lookahead, clearances or slope options out of range"};

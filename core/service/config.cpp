@@ -551,6 +551,7 @@ void read_all(Ctx& ctx, const YAML::Node& root, Config& c) {
     s.number("yaw_goal_tolerance_rad", e.yaw_goal_tolerance_rad, positive(std::numbers::pi));
     s.number("goal_approach_miss_fraction", e.goal_approach_miss_fraction, probability());
     s.number("early_goal_turn_lag_s", e.early_goal_turn_lag_s, closed(-1.0, 1.0));
+    s.number("heading_slow_deadband_rad", e.heading_slow_deadband_rad, nonneg(std::numbers::pi));
     s.finish();
   }
   {

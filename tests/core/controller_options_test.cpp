@@ -190,6 +190,27 @@ TEST(ControllerOptionsTurns, CapsOnBothSides) {
   ctl = controller_options(c, Mode::kNavigate).local_planner.control;
   EXPECT_NEAR(ctl.roll_off_heading_rad, 0.57, 1e-12);
   EXPECT_LT(ctl.roll_off_heading_rad, ctl.rotate_in_place_above_rad);
+  // The heading dead band: as given up to half the turn-in-place angle (0.3), capped above.
+  EXPECT_DOUBLE_EQ(ctl.heading_slow_deadband_rad, 0.1);
+  EXPECT_DOUBLE_EQ(ctl.heading_slow_deadband_rad, BandControllerOptions{}.heading_slow_deadband_rad);
+  c.local_planner.heading_slow_deadband_rad = 0.29;
+  ctl = controller_options(c, Mode::kNavigate).local_planner.control;
+  EXPECT_NEAR(ctl.heading_slow_deadband_rad, 0.29, 1e-12);
+  c.local_planner.heading_slow_deadband_rad = 0.31;
+  ctl = controller_options(c, Mode::kNavigate).local_planner.control;
+  EXPECT_NEAR(ctl.heading_slow_deadband_rad, 0.3, 1e-12);
+  c.local_planner.heading_slow_deadband_rad = 0.0;  // off: the rule without it
+  ctl = controller_options(c, Mode::kNavigate).local_planner.control;
+  EXPECT_DOUBLE_EQ(ctl.heading_slow_deadband_rad, 0.0);
+  EXPECT_TRUE(service::parse_config("local_planner:\n  heading_slow_deadband_rad: 0\n", "t.yaml",
+                                    std::string(INCLINE_SOURCE_DIR) + "/config")
+                  .ok());
+  EXPECT_FALSE(service::parse_config("local_planner:\n  heading_slow_deadband_rad: -0.01\n",
+                                     "t.yaml", std::string(INCLINE_SOURCE_DIR) + "/config")
+                   .ok());
+  EXPECT_FALSE(service::parse_config("local_planner:\n  heading_slow_deadband_rad: 3.2\n",
+                                     "t.yaml", std::string(INCLINE_SOURCE_DIR) + "/config")
+                   .ok());
   // The goal approach aims half the controller's xy tolerance (0.09 m) short.
   EXPECT_NEAR(ctl.goal_stop_short_m, 0.045, 1e-12);
   // The defaults: the ramp credit is the traverse map's slope-edge band.

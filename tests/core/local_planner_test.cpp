@@ -520,6 +520,45 @@ TEST(LocalPlannerTurns, RollsOffAStartTurnOnBothSidesOfItsAngleAndClearance) {
             ControlState::kTurningAtStart);
 }
 
+// The speed's heading factor: none inside the dead band, cos(e) · (1 − 0.5 · beyond) outside it,
+// 0.5 · cos(e) at the turn-in-place angle; the dead band at 0 is the rule without it.
+TEST(LocalPlannerTurns, HeadingSlowsTheSpeedOnlyBeyondItsDeadBand) {
+  BandControllerOptions o;
+  o.rotate_in_place_above_rad = 0.6;
+  o.heading_slow_deadband_rad = 0.1;
+  const auto band = straight_band(0.0, 3.0, 0.0, 0.7);  // wide open: the limit is 1 m/s
+  // Already rolling (no turn in place) and a long step, so that the acceleration does not bind:
+  // the command is the controller's wanted speed.
+  auto wanted = [&](const BandControllerOptions& opt, double e) {
+    BandController ctl(opt);
+    const auto out = ctl.compute({0.0, 0.0, -e}, band, true, false, std::nullopt, {0.5, 0.0},
+                                 0.0, 10.0);
+    EXPECT_EQ(out.state, ControlState::kFollowing) << e;
+    EXPECT_NEAR(out.heading_error_rad, e, 1e-12);
+    return out.cmd.linear_mps;
+  };
+  EXPECT_NEAR(wanted(o, 0.099), std::cos(0.099), 1e-12);
+  EXPECT_NEAR(wanted(o, -0.099), std::cos(0.099), 1e-12);
+  EXPECT_NEAR(wanted(o, 0.101), std::cos(0.101) * (1.0 - 0.5 * 0.001 / 0.5), 1e-12);
+  EXPECT_LT(wanted(o, 0.101), std::cos(0.101) - 1e-6);
+  EXPECT_NEAR(wanted(o, 0.35), std::cos(0.35) * 0.75, 1e-12);
+  EXPECT_NEAR(wanted(o, 0.59), std::cos(0.59) * (1.0 - 0.5 * 0.49 / 0.5), 1e-12);
+  BandControllerOptions off = o;
+  off.heading_slow_deadband_rad = 0.0;
+  EXPECT_NEAR(wanted(off, 0.099), std::cos(0.099) * (1.0 - 0.5 * 0.099 / 0.6), 1e-12);
+  EXPECT_NEAR(wanted(off, 0.35), std::cos(0.35) * (1.0 - 0.5 * 0.35 / 0.6), 1e-12);
+}
+
+TEST(LocalPlannerTurns, HeadingDeadBandMustStayBelowTheTurnInPlaceAngle) {
+  LocalPlannerOptions lo;
+  lo.control.rotate_in_place_above_rad = 0.6;
+  for (const auto& [d, ok] : {std::pair{0.0, true}, {0.599, true}, {0.6, false}, {-0.01, false}}) {
+    lo.control.heading_slow_deadband_rad = d;
+    LocalPlanner lp;
+    EXPECT_EQ(lp.init(lo).ok(), ok) << d;
+  }
+}
+
 // A start 1.2 rad off a straight band: turns in place, then (rolling off) drives off on the
 // turn's last part. Returns the largest distance from the band's line and the time to 0.3 m
 // along it.
