@@ -187,7 +187,7 @@ local_planner:                 # Elastic Band, names as in eband_local_planner
   near_obstacle_speed_mps: 0.3
   near_obstacle_distance_m: 0.5
   rotate_in_place_angle_rad: 0.6
-  heading_slow_deadband_rad: 0.1  # no slowing for heading errors below this (steering noise)
+  heading_slow_deadband_rad: 0.0  # no slowing for heading errors below this (0.1: faster, task5 unsafe)
   roll_off_angle_rad: 0.5        # a start turn ends here already when the own bubble is ...
   roll_off_clearance_m: 0.15     # ... at least this: the robot rolls off on the turn's last part
   slope_edge_clearance_m: 0.10   # on a slope the speed rule counts the free radius this much more

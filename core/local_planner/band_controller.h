@@ -55,10 +55,12 @@ struct BandControllerOptions {
   /// Forward speed falls with the heading error beyond this: cos(e) times a factor that falls
   /// linearly from 1 here to 0.5 at rotate_in_place_above_rad. Below it the error is steering
   /// noise (an AMCL correction of 1–3 cm moves the 0.6 m carrot by 0.02–0.05 rad), not the band
-  /// turning, and slowing for it only lost time (task3: 1.4 s, the ramp driven at 0.59 m/s for a
-  /// 0.62 limit): at 1 m/s, 0.1 rad corrected by the steering within 0.5 s drifts about 2.5 cm
-  /// sideways. 0: the factor falls from e = 0. Must stay below rotate_in_place_above_rad.
-  double heading_slow_deadband_rad = 0.1;
+  /// turning, and slowing for it only loses time (task3 at 0.1 rad: 1.4 s, the ramp driven at
+  /// 0.59 m/s for a 0.62 limit): at 1 m/s, 0.1 rad corrected by the steering within 0.5 s
+  /// drifts about 2.5 cm sideways. 0 (the default): the factor falls from e = 0, as before; 0.1
+  /// waits for task5's start (docs/benchmarks.md "Heading dead band"). Must stay below
+  /// rotate_in_place_above_rad.
+  double heading_slow_deadband_rad = 0.0;
   double rotate_in_place_until_rad = 0.15;  ///< ... and the error that ends it
   // Rolling off: a turn in place ends already at roll_off_heading_rad (between the two above)
   // when the robot's own bubble is at least roll_off_clearance_m — the robot then drives off

@@ -190,8 +190,9 @@ TEST(ControllerOptionsTurns, CapsOnBothSides) {
   ctl = controller_options(c, Mode::kNavigate).local_planner.control;
   EXPECT_NEAR(ctl.roll_off_heading_rad, 0.57, 1e-12);
   EXPECT_LT(ctl.roll_off_heading_rad, ctl.rotate_in_place_above_rad);
-  // The heading dead band: as given up to half the turn-in-place angle (0.3), capped above.
-  EXPECT_DOUBLE_EQ(ctl.heading_slow_deadband_rad, 0.1);
+  // The heading dead band: off by default; as given up to half the turn-in-place angle (0.3),
+  // capped above.
+  EXPECT_DOUBLE_EQ(ctl.heading_slow_deadband_rad, 0.0);
   EXPECT_DOUBLE_EQ(ctl.heading_slow_deadband_rad, BandControllerOptions{}.heading_slow_deadband_rad);
   c.local_planner.heading_slow_deadband_rad = 0.29;
   ctl = controller_options(c, Mode::kNavigate).local_planner.control;
@@ -199,9 +200,9 @@ TEST(ControllerOptionsTurns, CapsOnBothSides) {
   c.local_planner.heading_slow_deadband_rad = 0.31;
   ctl = controller_options(c, Mode::kNavigate).local_planner.control;
   EXPECT_NEAR(ctl.heading_slow_deadband_rad, 0.3, 1e-12);
-  c.local_planner.heading_slow_deadband_rad = 0.0;  // off: the rule without it
+  c.local_planner.heading_slow_deadband_rad = 0.1;
   ctl = controller_options(c, Mode::kNavigate).local_planner.control;
-  EXPECT_DOUBLE_EQ(ctl.heading_slow_deadband_rad, 0.0);
+  EXPECT_DOUBLE_EQ(ctl.heading_slow_deadband_rad, 0.1);
   EXPECT_TRUE(service::parse_config("local_planner:\n  heading_slow_deadband_rad: 0\n", "t.yaml",
                                     std::string(INCLINE_SOURCE_DIR) + "/config")
                   .ok());
