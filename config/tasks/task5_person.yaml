@@ -2,8 +2,12 @@
 # ramp) with person_1 crossing and blocking it. The person appears at (2, 5) at t = 6 s and
 # walks east along y = 5 at 0.8 m/s (x = 2 + 0.8 (t - 6), back from x = 7 at t = 12.25 s).
 # The robot starts south of table_1 and must cross y = 5 between the glass (x <= 1.5 at y = 6)
-# and table_2 — the shortest route crosses at x ~ 3.8 after ~4.4 m, i.e. at t ~ 7-9 s, just
-# when the person walks through x = 2.8-4.4: the band blocks, the robot replans and avoids.
+# and table_2 (the shortest route crosses at x ~ 3.8 after ~4.4 m). On the true maps the robot
+# mostly passes table_1 on its east and meets the person there (it appears ~2.7 m away); on
+# the mapped map it mostly passes on the west and is at x ~ 2, y ~ 4.2 at t = 6 s, where the
+# person appears 0.25-0.5 m from it (78 of seeds 1-100 at stop 19): the band blocks, the robot
+# stops, backs off and replans. That margin is the robot's timing, not its avoidance: 0.2 s
+# sooner and it is inside the stopping distance (docs/benchmarks.md "Heading dead band").
 # Shortest route without the person: ~14 m (8-connected grid: 14.7 m).
 world: ../worlds/cafe.yaml
 seed: 1
