@@ -51,7 +51,7 @@ struct BandControllerOptions {
   /// last 0.09 m). On the final stretch only (the carrot is the goal point). Negative: off (the
   /// turn starts inside xy_goal_tolerance_m only).
   double early_goal_turn_lag_s = 0.1;
-  double rotate_in_place_above_rad = 0.8;   ///< heading error that starts a turn in place
+  double rotate_in_place_above_rad = 0.8;  ///< heading error that starts a turn in place
   /// Forward speed falls with the heading error beyond this: cos(e) times a factor that falls
   /// linearly from 1 here to 0.5 at rotate_in_place_above_rad. Below it the error is steering
   /// noise (an AMCL correction of 1–3 cm moves the 0.6 m carrot by 0.02–0.05 rad), not the band

@@ -193,7 +193,8 @@ TEST(ControllerOptionsTurns, CapsOnBothSides) {
   // The heading dead band: off by default; as given up to half the turn-in-place angle (0.3),
   // capped above.
   EXPECT_DOUBLE_EQ(ctl.heading_slow_deadband_rad, 0.0);
-  EXPECT_DOUBLE_EQ(ctl.heading_slow_deadband_rad, BandControllerOptions{}.heading_slow_deadband_rad);
+  EXPECT_DOUBLE_EQ(ctl.heading_slow_deadband_rad,
+                   BandControllerOptions{}.heading_slow_deadband_rad);
   c.local_planner.heading_slow_deadband_rad = 0.29;
   ctl = controller_options(c, Mode::kNavigate).local_planner.control;
   EXPECT_NEAR(ctl.heading_slow_deadband_rad, 0.29, 1e-12);
@@ -209,8 +210,8 @@ TEST(ControllerOptionsTurns, CapsOnBothSides) {
   EXPECT_FALSE(service::parse_config("local_planner:\n  heading_slow_deadband_rad: -0.01\n",
                                      "t.yaml", std::string(INCLINE_SOURCE_DIR) + "/config")
                    .ok());
-  EXPECT_FALSE(service::parse_config("local_planner:\n  heading_slow_deadband_rad: 3.2\n",
-                                     "t.yaml", std::string(INCLINE_SOURCE_DIR) + "/config")
+  EXPECT_FALSE(service::parse_config("local_planner:\n  heading_slow_deadband_rad: 3.2\n", "t.yaml",
+                                     std::string(INCLINE_SOURCE_DIR) + "/config")
                    .ok());
   // The goal approach aims half the controller's xy tolerance (0.09 m) short.
   EXPECT_NEAR(ctl.goal_stop_short_m, 0.045, 1e-12);

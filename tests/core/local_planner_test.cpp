@@ -531,8 +531,8 @@ TEST(LocalPlannerTurns, HeadingSlowsTheSpeedOnlyBeyondItsDeadBand) {
   // the command is the controller's wanted speed.
   auto wanted = [&](const BandControllerOptions& opt, double e) {
     BandController ctl(opt);
-    const auto out = ctl.compute({0.0, 0.0, -e}, band, true, false, std::nullopt, {0.5, 0.0},
-                                 0.0, 10.0);
+    const auto out =
+        ctl.compute({0.0, 0.0, -e}, band, true, false, std::nullopt, {0.5, 0.0}, 0.0, 10.0);
     EXPECT_EQ(out.state, ControlState::kFollowing) << e;
     EXPECT_NEAR(out.heading_error_rad, e, 1e-12);
     return out.cmd.linear_mps;
