@@ -699,6 +699,42 @@ TEST(LocalizationAmcl, ContinuityGateHoldsTheTrackedPoseUntilAFarClusterHoldsFor
   EXPECT_EQ(amcl.relocalizations(), 1);
 }
 
+// The gate's second rule: a far cluster counts towards a jump only while its pose matches the
+// scan at least as well as the tracked one. Here it is the heaviest in every update (it holds
+// 63 of every 64 particles, re-split before each scan), past jump_confirm_updates: with the scan
+// explaining 2 beams in 5 from the far pose (the tracked pose matches better) it is never
+// followed; with 3 in 5 (the far pose matches better) it is, at the third update.
+TEST(LocalizationAmcl, ContinuityGateNeverFollowsAHeavierClusterThatMatchesWorse) {
+  for (const int share : {2, 3}) {
+    SCOPED_TRACE(share);
+    TwoHypotheses room;
+    Amcl amcl;
+    ASSERT_TRUE(amcl.init(room.map, room.options()).ok());
+    room.start(amcl);
+    LaserScan scan;
+    for (int k = 1; k <= 5; ++k) {
+      auto* ps = const_cast<Pose2D*>(amcl.particles());
+      for (int i = 0; i < amcl.particle_count(); ++i) {
+        if (i % 64 != 0) ps[i] = compose(room.far, between(room.truth, ps[i]));
+      }
+      room.scan(scan, share);
+      const auto r = amcl.update({}, scan, true);
+      if (share == 2) {
+        EXPECT_TRUE(r.jump_rejected) << k;  // the far cluster is the heaviest, held off
+        EXPECT_FALSE(r.relocalized) << k;
+        EXPECT_LT(position_error(amcl.estimate().pose, room.truth), 0.1) << k;
+      } else if (k < 3) {
+        EXPECT_TRUE(r.jump_rejected) << k;
+      } else {
+        EXPECT_TRUE(r.relocalized) << k;
+        EXPECT_LT(position_error(amcl.estimate().pose, room.far), 0.1) << k;
+        break;
+      }
+    }
+    EXPECT_EQ(amcl.relocalizations(), share == 2 ? 0 : 1);
+  }
+}
+
 TEST(LocalizationAmcl, ContinuityGateForgetsADisputeTheTrackedPoseWins) {
   TwoHypotheses room;
   Amcl amcl;
