@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 
 namespace incline::core {
@@ -147,17 +148,15 @@ BandStatus ElasticBand::set_path(std::span<const Point2D> path, const Pose2D& ro
   }
   std::copy(path.begin(), path.end(), path_.begin());
   path_count_ = static_cast<int>(path.size());
-  return status_ = rebuild(robot, c, path_count_ - 1);
+  return status_ = rebuild(robot, c, nearest_vertex_join(r));
 }
 
-BandStatus ElasticBand::rebuild(const Pose2D& robot, const ClearanceMap& c,
-                                int last_index) noexcept {
-  // Join the path at its point nearest to the robot (up to last_index), or at the next one if
-  // the robot is already past it along the path.
-  const Point2D r{robot.x_m, robot.y_m};
+int ElasticBand::nearest_vertex_join(Point2D r) const noexcept {
+  // The path's point nearest to the robot, or the next one if the robot is already past it
+  // along the path (a new path starts at the robot).
   int nearest = 0;
   double best = dist(r, path_[0]);
-  for (int i = 1; i <= last_index && i < path_count_; ++i) {
+  for (int i = 1; i < path_count_; ++i) {
     const double d = dist(r, path_[static_cast<std::size_t>(i)]);
     if (d < best) {
       best = d;
@@ -170,7 +169,50 @@ BandStatus ElasticBand::rebuild(const Pose2D& robot, const ClearanceMap& c,
     const double along = (r.x_m - a.x_m) * (b.x_m - a.x_m) + (r.y_m - a.y_m) * (b.y_m - a.y_m);
     if (along > 0.0) ++nearest;
   }
-  next_path_ = nearest;
+  return nearest;
+}
+
+int ElasticBand::band_segment_join(Point2D r) const noexcept {
+  // The band ends on the segment into path_[last]; it is at most lookahead_m long, so the robot
+  // is on the path within lookahead_m back from that end. Of the segments there, the one
+  // nearest the robot is its own (later ones win ties: at a vertex the robot goes on); the band
+  // joins at that segment's end. Nearest vertex (nearest_vertex_join) is not enough where the
+  // path doubles back: on task4's ramp the path's start, across the ramp's edge, was 2.07 m
+  // from the robot and the next vertex up the ramp 2.2 m, and the band was laid backwards.
+  const int last = std::min(next_path_, path_count_ - 1);
+  if (last <= 0) return last;
+  int first = last - 1;
+  double back_m = count_ > 0 ? dist(bubbles_[static_cast<std::size_t>(count_ - 1)].center,
+                                    path_[static_cast<std::size_t>(first)])
+                             : 0.0;
+  while (first > 0 && back_m < o_.lookahead_m) {
+    back_m +=
+        dist(path_[static_cast<std::size_t>(first - 1)], path_[static_cast<std::size_t>(first)]);
+    --first;
+  }
+  int join = last;
+  double best = std::numeric_limits<double>::infinity();
+  for (int i = first; i < last; ++i) {
+    const Point2D a = path_[static_cast<std::size_t>(i)];
+    const Point2D b = path_[static_cast<std::size_t>(i + 1)];
+    const double dx = b.x_m - a.x_m;
+    const double dy = b.y_m - a.y_m;
+    const double l2 = dx * dx + dy * dy;
+    const double u =
+        l2 > 0.0 ? std::clamp(((r.x_m - a.x_m) * dx + (r.y_m - a.y_m) * dy) / l2, 0.0, 1.0) : 0.0;
+    const double d = dist(r, {a.x_m + u * dx, a.y_m + u * dy});
+    if (d <= best) {
+      best = d;
+      join = i + 1;
+    }
+  }
+  return join;
+}
+
+BandStatus ElasticBand::rebuild(const Pose2D& robot, const ClearanceMap& c,
+                                int join_index) noexcept {
+  const Point2D r{robot.x_m, robot.y_m};
+  next_path_ = std::clamp(join_index, 0, path_count_);
   blocked_ = false;
   bubbles_[0] = {r, bubble_radius(c, r)};
   count_ = 1;
@@ -389,7 +431,7 @@ BandStatus ElasticBand::update(const Pose2D& robot, const ClearanceMap& c) noexc
   }
   // An obstacle landed on the band and deforming did not free it: lay the band anew along
   // the path from the robot (going around what blocks it) rather than patch a tangle.
-  if (trapped) return status_ = rebuild(robot, c, std::min(next_path_, path_count_ - 1));
+  if (trapped) return status_ = rebuild(robot, c, band_segment_join({robot.x_m, robot.y_m}));
   return status_ = refine(c);
 }
 

@@ -117,7 +117,10 @@ class ElasticBand {
 
  private:
   BandStatus connect(const ClearanceMap& c) noexcept;
-  BandStatus rebuild(const Pose2D& robot, const ClearanceMap& c, int last_index) noexcept;
+  /// Lays the band anew from the robot, joining the path at path_[join_index].
+  BandStatus rebuild(const Pose2D& robot, const ClearanceMap& c, int join_index) noexcept;
+  [[nodiscard]] int nearest_vertex_join(Point2D r) const noexcept;  ///< for a new path
+  [[nodiscard]] int band_segment_join(Point2D r) const noexcept;    ///< for a trapped band
   void follow_robot(const Pose2D& robot, const ClearanceMap& c) noexcept;
   void deform(const ClearanceMap& c) noexcept;
   BandStatus refine(const ClearanceMap& c) noexcept;

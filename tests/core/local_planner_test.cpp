@@ -252,6 +252,42 @@ TEST(LocalPlannerBand, AnObstacleOnThePathAheadBlocksIt) {
   EXPECT_GT(band.bubbles().back().center.x_m, 3.5);
 }
 
+// A band trapped by a new obstacle is laid anew from the robot along the path, joining it
+// where the band can have been, not at an earlier vertex that is nearer as the crow flies: the
+// path doubles back (P0 → P1 west, then P1 → P2 east), and on P1 → P2 the robot is nearer P0
+// (1.78 m) than P2 (2.10 m). Joined by the nearest vertex (before), the band ran back to P1.
+TEST(LocalPlannerBand, ATrappedBandRejoinsThePathAheadWhereThePathDoublesBack) {
+  const std::vector<Point2D> path{{7.5, 2.0}, {4.0, 2.8}, {8.5, 4.0}, {8.5, 5.5}};
+  World w;
+  const DistanceFieldClearance c(w.field);
+  auto band = make_band();
+  ASSERT_EQ(band.set_path(path, {7.5, 2.0, 2.92}, c), BandStatus::kOk);
+  // Drive along the path to 0.55 of P1 → P2.
+  auto along = [&](int seg, double u) {
+    const Point2D a = path[static_cast<std::size_t>(seg)];
+    const Point2D b = path[static_cast<std::size_t>(seg + 1)];
+    return Pose2D{a.x_m + u * (b.x_m - a.x_m), a.y_m + u * (b.y_m - a.y_m),
+                  std::atan2(b.y_m - a.y_m, b.x_m - a.x_m)};
+  };
+  for (double u = 0.0; u <= 1.0; u += 0.02) ASSERT_EQ(band.update(along(0, u), c), BandStatus::kOk);
+  for (double u = 0.0; u <= 0.55 + 1e-9; u += 0.02) {
+    ASSERT_EQ(band.update(along(1, u), c), BandStatus::kOk);
+  }
+  const Pose2D r = along(1, 0.55);
+  const double hx = std::cos(r.yaw_rad);
+  const double hy = std::sin(r.yaw_rad);
+  // A wall lands across the band 0.8 m ahead: the band cannot deform through it.
+  const Point2D wall{r.x_m + 0.8 * hx, r.y_m + 0.8 * hy};
+  w.box(wall.x_m - 0.1, wall.y_m - 0.6, wall.x_m + 0.1, wall.y_m + 0.6);
+  w.update();
+  band.update(r, c);
+  EXPECT_GE(band.next_path_index(), 2);
+  // Every bubble lies ahead of the robot along its segment: none runs back towards P1.
+  for (const auto& bb : band.bubbles()) {
+    EXPECT_GE((bb.center.x_m - r.x_m) * hx + (bb.center.y_m - r.y_m) * hy, -0.05);
+  }
+}
+
 TEST(LocalPlannerBand, ABandAroundAPartialObstacleDeformsInsteadOfBreaking) {
   auto w = corridor();
   const DistanceFieldClearance c(w.field);
