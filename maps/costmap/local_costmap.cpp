@@ -330,27 +330,7 @@ std::uint8_t LocalCostmap::cost_at_world(double x_m, double y_m) const noexcept 
 }
 
 double LocalCostmap::distance_at_world(double x_m, double y_m) const noexcept {
-  const auto c = geometry_.world_to_cell(x_m, y_m);
-  if (!geometry_.contains(c)) return 0.0;
-  const double own = static_cast<double>(distance_.distance_m(c));
-  if (own <= 0.0 || !std::isfinite(own)) return own;  // on a lethal cell, or none in the window
-  // Bilinear between the four cell centres around the point: the per-cell value is off by up
-  // to half a cell, which on a corridor as narrow as a ramp between its edges decides whether
-  // the footprint fits. Neighbours outside the window take the point's own cell's value.
-  const double res = geometry_.resolution_m;
-  const double fx = (x_m - geometry_.origin.x_m) / res - 0.5;
-  const double fy = (y_m - geometry_.origin.y_m) / res - 0.5;
-  const int x0 = static_cast<int>(std::floor(fx));
-  const int y0 = static_cast<int>(std::floor(fy));
-  const double tx = fx - x0;
-  const double ty = fy - y0;
-  auto at = [&](int x, int y) noexcept {
-    const CellIndex n{x, y};
-    return geometry_.contains(n) ? static_cast<double>(distance_.distance_m(n)) : own;
-  };
-  const double d = (1.0 - ty) * ((1.0 - tx) * at(x0, y0) + tx * at(x0 + 1, y0)) +
-                   ty * ((1.0 - tx) * at(x0, y0 + 1) + tx * at(x0 + 1, y0 + 1));
-  return d;
+  return static_cast<double>(distance_.distance_m(geometry_.world_to_cell(x_m, y_m)));
 }
 
 bool LocalCostmap::obstacle_marked(CellIndex c) const noexcept {

@@ -121,10 +121,8 @@ class LocalCostmap {
   /// Cost of a window cell (kLethal outside the window). Real-time safe.
   [[nodiscard]] std::uint8_t cost(CellIndex c) const noexcept;
   [[nodiscard]] std::uint8_t cost_at_world(double x_m, double y_m) const noexcept;
-  /// Distance from a world point to the nearest lethal cell's centre: the cells' exact values
-  /// interpolated bilinearly between the four cell centres around the point, so it does not
-  /// jump by a cell at cell borders (0 outside the window or on a lethal cell; +inf when the
-  /// window holds none). Real-time safe.
+  /// Distance from a world point's cell to the nearest lethal cell (0 outside the window or
+  /// on a lethal cell; +inf when the window holds none). Real-time safe.
   [[nodiscard]] double distance_at_world(double x_m, double y_m) const noexcept;
   /// True when the laser layer holds a mark in the cell. Real-time safe.
   [[nodiscard]] bool obstacle_marked(CellIndex c) const noexcept;

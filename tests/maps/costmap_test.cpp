@@ -170,8 +170,8 @@ TEST(CostmapInflation, CostFollowsTheFootprintAndTheExponentialProfile) {
     }
     EXPECT_EQ(cm.cost({hit.x - dx, hit.y}), expect) << d;
   }
-  EXPECT_NEAR(cm.distance_at_world(5.525, 5.025), 0.5, 1e-6);  // a cell centre: the cell's value
-  EXPECT_EQ(cm.cost({-1, 0}), cost::kLethal);                  // outside the window
+  EXPECT_NEAR(cm.distance_at_world(5.52, 5.02), 0.5, 1e-6);
+  EXPECT_EQ(cm.cost({-1, 0}), cost::kLethal);  // outside the window
 }
 
 TEST(CostmapStatic, TheTraversableMapIsUnderneath) {
@@ -421,70 +421,10 @@ TEST(CostmapSlope, HitsAboveTheRobotAreIgnored) {
   EXPECT_GT(r.overhead_hits, 5);
 }
 
-// ---------------------------------------------------------------------------------------------
-// Distance between cell centres: bilinear, so that the clearance of a point is not off by up to
-// half a cell (what decided whether the footprint fits on a ramp between its edge bands).
-
-TEST(CostmapDistance, IsTheDistanceToTheLethalCellCentreBetweenCellCentresToo) {
-  LocalCostmap cm;
-  ASSERT_TRUE(cm.init(flat_options()).ok());
-  cm.update(at(5.02, 5.02), single_beam(1.0), 0.0);  // marks the cell centred (6.025, 5.025)
-  ASSERT_TRUE(cm.obstacle_marked_at_world(6.025, 5.025));
-  // Along x towards the mark, every 7 mm (not a divisor of the cell), on and off the mark's
-  // row: the Euclidean distance to the mark's centre within bilinear interpolation's error for
-  // a distance of curvature 1/d, res²/(8d) (≤ 3 mm here); the per-cell value was up to 25 mm off.
-  for (double x = 5.2; x < 5.9; x += 0.007) {
-    for (const double y : {5.005, 5.025, 5.046}) {
-      const double d = std::hypot(6.025 - x, 5.025 - y);
-      EXPECT_NEAR(cm.distance_at_world(x, y), d, 0.05 * 0.05 / (8.0 * d) + 1e-6) << x << " " << y;
-    }
-  }
-  EXPECT_EQ(cm.distance_at_world(6.01, 5.04), 0.0);   // on the lethal cell
-  EXPECT_EQ(cm.distance_at_world(-100.0, 5.0), 0.0);  // outside the window
-  LocalCostmap empty;
-  ASSERT_TRUE(empty.init(flat_options()).ok());
-  empty.update_without_scan(at(5.02, 5.02), 0.0);
-  EXPECT_TRUE(std::isinf(empty.distance_at_world(5.0, 5.0)));  // no lethal cell at all
-}
-
-TEST(CostmapDistance, TheWindowsEdgeCellsUseTheirOwnValue) {
-  LocalCostmap cm;
-  ASSERT_TRUE(cm.init(flat_options()).ok());
-  cm.update(at(5.02, 5.02), single_beam(1.0), 0.0);
-  const auto& g = cm.geometry();
-  // Within half a cell of the window's west edge there is no neighbour further west.
-  const double x = g.origin.x_m + 0.01;
-  const double y = 5.025;
-  const double own = std::hypot(6.025 - (g.origin.x_m + 0.025), 0.0);
-  const double east = std::hypot(6.025 - (g.origin.x_m + 0.075), 0.0);
-  EXPECT_NEAR(cm.distance_at_world(x, y), own, 1e-6);
-  EXPECT_NEAR(cm.distance_at_world(g.origin.x_m + 0.05, y), 0.5 * (own + east), 1e-6);
-}
-
-// A straight band of lethal static cells (as the traversable map's slope-edge band along a
-// ramp's side): the footprint (0.32 m) plus the band's 0.02 m minimum bubble must fit between
-// the robot and the band's edge. Two points 1 cm apart in the same cell, on both sides of that
-// 0.34 m: the per-cell distance gave both 0.325 (both "in collision").
-TEST(CostmapDistance, ClearanceFromAnEdgeBandOnBothSidesOfTheFootprint) {
-  OccupancyGrid map(GridGeometry{200, 200, 0.05, {}}, cell::kFree);
-  for (int x = 0; x < 200; ++x) {
-    for (const double y : {2.025, 2.075})
-      map.set(map.geometry().world_to_cell(x * 0.05, y), cell::kOccupied);
-  }
-  LocalCostmap cm;
-  ASSERT_TRUE(cm.init(flat_options()).ok());
-  cm.set_static_map(&map);
-  cm.update_without_scan(at(5.02, 3.0), 0.0);
-  const double edge = 2.10;  // the band's edge
-  auto clearance = [&](double y) { return cm.distance_at_world(5.0, y) - 0.025; };
-  EXPECT_GE(clearance(edge + 0.345), 0.34);
-  EXPECT_LT(clearance(edge + 0.335), 0.34);
-  for (double d = 0.03; d < 0.9; d += 0.011) EXPECT_NEAR(clearance(edge + d), d, 1e-6) << d;
-}
-
-// A person (0.25 m radius, 1.7 m tall) standing on the ramp ahead of a robot climbing it: still
-// marked, and the distance to it near the person is the true one (no margin lost either way).
-TEST(CostmapDistance, APersonStandingOnTheRampIsMarkedAndItsDistanceIsTrue) {
+// A person (0.25 m radius, 1.7 m tall) standing on the ramp ahead of a robot climbing it (pitched
+// nose up, every beam parallel to the ramp): marked, and the footprint does not fit 0.30 m before
+// the person's front but does 0.40 m before it.
+TEST(CostmapSlope, APersonStandingOnTheRampAheadOfAClimbingRobotIsMarked) {
   RampWorld w;
   // The person as a 0.5 m square column, 3 m up the ramp, 1.7 m tall above the ramp there.
   const double px = 5.0;
@@ -496,8 +436,7 @@ TEST(CostmapDistance, APersonStandingOnTheRampIsMarkedAndItsDistanceIsTrue) {
   EXPECT_GT(r.marked, 5);
   EXPECT_TRUE(c.cm.obstacle_marked_at_world(px - 0.24, 4.02) ||
               c.cm.obstacle_marked_at_world(px - 0.26, 4.02));
-  // The front face is at x = 4.75 (the marks' cells' centres ≤ 2.5 cm behind it): the robot's
-  // centre 0.30 m before it has no room for the footprint, 0.40 m before it has.
+  // The front face is at x = 4.75; distances are between cell centres, less half a cell.
   auto clearance = [&](double x) { return c.cm.distance_at_world(x, 4.02) - 0.025; };
   EXPECT_LT(clearance(4.75 - 0.30), 0.34);
   EXPECT_GT(clearance(4.75 - 0.40), 0.34);
