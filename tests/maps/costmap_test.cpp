@@ -421,5 +421,27 @@ TEST(CostmapSlope, HitsAboveTheRobotAreIgnored) {
   EXPECT_GT(r.overhead_hits, 5);
 }
 
+// A person (0.25 m radius, 1.7 m tall) standing on the ramp ahead of a robot climbing it (pitched
+// nose up, every beam parallel to the ramp): marked, and the footprint does not fit 0.30 m before
+// the person's front but does 0.40 m before it.
+TEST(CostmapSlope, APersonStandingOnTheRampAheadOfAClimbingRobotIsMarked) {
+  RampWorld w;
+  // The person as a 0.5 m square column, 3 m up the ramp, 1.7 m tall above the ramp there.
+  const double px = 5.0;
+  w.boxes.push_back({px - 0.25, px + 0.25, 3.77, 4.27, w.ground(px) + 1.7});
+  SlopeCase c(w, true);
+  RobotAttitude a = at(3.5, 4.02);
+  a.pitch_rad = -std::atan(w.slope);  // climbing: nose up
+  const auto r = c.cm.update(a, cast_scan(w, a, c.o.laser, 61, 0.8), 0.0);
+  EXPECT_GT(r.marked, 5);
+  EXPECT_TRUE(c.cm.obstacle_marked_at_world(px - 0.24, 4.02) ||
+              c.cm.obstacle_marked_at_world(px - 0.26, 4.02));
+  // The front face is at x = 4.75; distances are between cell centres, less half a cell.
+  auto clearance = [&](double x) { return c.cm.distance_at_world(x, 4.02) - 0.025; };
+  EXPECT_LT(clearance(4.75 - 0.30), 0.34);
+  EXPECT_GT(clearance(4.75 - 0.40), 0.34);
+  EXPECT_NEAR(clearance(4.75 - 0.35), 0.35, 0.03);
+}
+
 }  // namespace
 }  // namespace incline::maps
