@@ -195,24 +195,22 @@ TEST(ControllerOptionsTurns, CapsOnBothSides) {
   EXPECT_DOUBLE_EQ(ctl.heading_slow_deadband_rad, 0.0);
   EXPECT_DOUBLE_EQ(ctl.heading_slow_deadband_rad,
                    BandControllerOptions{}.heading_slow_deadband_rad);
-  c.local_planner.heading_slow_deadband_rad = 0.29;
-  ctl = controller_options(c, Mode::kNavigate).local_planner.control;
-  EXPECT_NEAR(ctl.heading_slow_deadband_rad, 0.29, 1e-12);
-  c.local_planner.heading_slow_deadband_rad = 0.31;
-  ctl = controller_options(c, Mode::kNavigate).local_planner.control;
-  EXPECT_NEAR(ctl.heading_slow_deadband_rad, 0.3, 1e-12);
-  c.local_planner.heading_slow_deadband_rad = 0.1;
-  ctl = controller_options(c, Mode::kNavigate).local_planner.control;
-  EXPECT_DOUBLE_EQ(ctl.heading_slow_deadband_rad, 0.1);
-  EXPECT_TRUE(service::parse_config("local_planner:\n  heading_slow_deadband_rad: 0\n", "t.yaml",
-                                    std::string(INCLINE_SOURCE_DIR) + "/config")
-                  .ok());
-  EXPECT_FALSE(service::parse_config("local_planner:\n  heading_slow_deadband_rad: -0.01\n",
-                                     "t.yaml", std::string(INCLINE_SOURCE_DIR) + "/config")
-                   .ok());
-  EXPECT_FALSE(service::parse_config("local_planner:\n  heading_slow_deadband_rad: 3.2\n", "t.yaml",
-                                     std::string(INCLINE_SOURCE_DIR) + "/config")
-                   .ok());
+  for (const auto& [given, used] : {std::pair{0.29, 0.29}, {0.31, 0.3}, {0.1, 0.1}}) {
+    service::Config d = c;
+    d.local_planner.heading_slow_deadband_rad = given;
+    EXPECT_NEAR(
+        controller_options(d, Mode::kNavigate).local_planner.control.heading_slow_deadband_rad,
+        used, 1e-12)
+        << given;
+  }
+  for (const auto& [text, ok] : {std::pair{"0", true}, {"-0.01", false}, {"3.2", false}}) {
+    EXPECT_EQ(service::parse_config(
+                  std::string("local_planner:\n  heading_slow_deadband_rad: ") + text + "\n",
+                  "t.yaml", std::string(INCLINE_SOURCE_DIR) + "/config")
+                  .ok(),
+              ok)
+        << text;
+  }
   // The goal approach aims half the controller's xy tolerance (0.09 m) short.
   EXPECT_NEAR(ctl.goal_stop_short_m, 0.045, 1e-12);
   // The defaults: the ramp credit is the traverse map's slope-edge band.
