@@ -744,11 +744,18 @@ Arrival arrive(const BandControllerOptions& o, double y0) {
   return a;
 }
 
-TEST(LocalPlannerGoalApproach, ArrivesWithoutTurningAwayAndTurnsSooner) {
+// The controller's goal tolerances as controller_options() derives them from the navigator's
+// defaults: xy 0.09 m, yaw 0.18 rad, the approach aimed half the xy tolerance short.
+BandControllerOptions derived_goal_tolerances() {
   BandControllerOptions o;
   o.xy_goal_tolerance_m = 0.09;
   o.yaw_goal_tolerance_rad = 0.18;
   o.goal_stop_short_m = 0.045;
+  return o;
+}
+
+TEST(LocalPlannerGoalApproach, ArrivesWithoutTurningAwayAndTurnsSooner) {
+  const BandControllerOptions o = derived_goal_tolerances();
   BandControllerOptions off = o;
   off.goal_approach_miss_fraction = 0.0;
   const Arrival chased = arrive(off, 0.03);
@@ -849,10 +856,7 @@ std::pair<double, double> lagged_arrival(const BandControllerOptions& o) {
 }
 
 TEST(LocalPlannerGoalApproach, TheEarlyGoalTurnIsSoonerAndStopsWithinTheTolerance) {
-  BandControllerOptions o;
-  o.xy_goal_tolerance_m = 0.09;
-  o.goal_stop_short_m = 0.045;
-  o.yaw_goal_tolerance_rad = 0.18;
+  const BandControllerOptions o = derived_goal_tolerances();
   BandControllerOptions off = o;
   off.early_goal_turn_lag_s = -1.0;
   const auto [t_early, miss_early] = lagged_arrival(o);
