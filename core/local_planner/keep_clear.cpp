@@ -377,19 +377,21 @@ bool KeepClear::way_out_free(const ClearanceMap& c, const Pose2D& robot, double 
   return true;
 }
 
-bool KeepClear::mover_paths(double now_s, const Pose2D& robot, const VelocityCommand& req,
-                            const VelocityCommand& cur, const ClearanceMap& c,
-                            std::span<const TrackedObstacle> movers, VelocityCommand& leave,
-                            double& cap, std::uint32_t& id, bool& driving_out, double& cross_s_in,
-                            double prev_dir) const noexcept {
+KeepClear::MoverPaths KeepClear::mover_paths(double now_s, const Pose2D& robot,
+                                             const VelocityCommand& req, const VelocityCommand& cur,
+                                             const ClearanceMap& c,
+                                             std::span<const TrackedObstacle> movers,
+                                             double prev_dir) const noexcept {
   constexpr double kInf = std::numeric_limits<double>::infinity();
-  driving_out = false;
-  cross_s_in = kInf;
   constexpr double kMinLateral = 0.05;  // |sin| below this: driving straight never leaves
-  cap = kInf;
-  id = 0;
-  leave = {};
-  bool leaving = false;
+  constexpr double kMinCrossing = 0.5;  // |sin| from this: driving straight on crosses the line
+  MoverPaths r;
+  VelocityCommand& leave = r.leave;
+  double& cap = r.cap_mps;
+  std::uint32_t& id = r.id;
+  bool& driving_out = r.driving_out;
+  double& cross_s_in = r.cross_s_in_m;
+  bool& leaving = r.leaving;
   double best_t = kInf;
   const double hx = std::cos(robot.yaw_rad);
   const double hy = std::sin(robot.yaw_rad);
@@ -403,32 +405,76 @@ bool KeepClear::mover_paths(double now_s, const Pose2D& robot, const VelocityCom
     const double l = hx * p.n.x_m + hy * p.n.y_m;   // heading across the line
     const double cl = hx * p.u.x_m + hy * p.u.y_m;  // heading along it
     const bool inside = std::fabs(p.lat_m) < p.half_m && p.along_m >= -p.half_m;
+    // The strip's half-width less the distance between the robot's centre and the mover's —
+    // of where it is and where it will be `margin_s` later — at its worst while the robot
+    // moves along its heading as `s_at(t)` (metres driven by time t) until `s_at` reaches
+    // `s_out`: 0 when the footprint stays the half-width clear all along (or the horizon
+    // ends), negative by how deep the mover would come in.
+    auto worst_along = [&](auto&& s_at, double dir, double s_out, double margin_s) {
+      const double ahead = p.speed_mps * margin_s;
+      constexpr double kStep = 0.05;
+      const int steps = static_cast<int>(o_.mover_path_horizon_s / kStep + 1e-9);
+      double worst = 0.0;
+      for (int k = 0; k <= steps; ++k) {
+        const double t = k * kStep;
+        const double s_t = s_at(t);
+        if (s_t >= s_out) break;  // out of the strip
+        const double along = p.along_m + dir * cl * s_t - p.speed_mps * t;
+        const double lat = p.lat_m + dir * l * s_t;
+        const double da = along - std::clamp(along, 0.0, ahead);
+        worst = std::min(worst, std::hypot(da, lat) - p.half_m);
+      }
+      return worst;
+    };
     // Driving `dir` at up to `v` (from the present speed, braking first if that is the other
-    // way) out of (or across) the strip, `s_out` ahead: whether the footprint stays the
-    // strip's half-width clear of the mover all along — of where it is and where it will be
-    // `margin_s` later (crossing ahead of it with that much time to spare).
-    auto in_time = [&](double dir, double v, double s_out, double margin_s) {
+    // way) out of (or across) the strip, `s_out` ahead.
+    auto drive_worst = [&](double dir, double v, double s_out, double margin_s) {
       const double v0 = dir * v_now;
       const double t_brake = v0 < 0.0 ? -v0 / o_.brake_decel_mps2 : 0.0;
       const double u0 = std::max(0.0, v0);
       const double vm = std::max(v, u0);
       const double t_acc = (vm - u0) / o_.accel_mps2;
-      const double ahead = p.speed_mps * margin_s;
-      constexpr double kStep = 0.05;
-      const int steps = static_cast<int>(o_.mover_path_horizon_s / kStep + 1e-9);
-      for (int k = 0; k <= steps; ++k) {
-        const double t = k * kStep;
-        const double tau = std::max(0.0, t - t_brake);
-        const double s_t =
-            tau <= t_acc ? u0 * tau + 0.5 * o_.accel_mps2 * tau * tau
-                         : u0 * t_acc + 0.5 * o_.accel_mps2 * t_acc * t_acc + vm * (tau - t_acc);
-        if (s_t >= s_out) return true;  // out of the strip
-        const double along = p.along_m + dir * cl * s_t - p.speed_mps * t;
-        const double lat = p.lat_m + dir * l * s_t;
-        const double da = along - std::clamp(along, 0.0, ahead);
-        if (std::hypot(da, lat) < p.half_m) return false;
-      }
-      return true;
+      const double a = o_.accel_mps2;
+      return worst_along(
+          [&](double t) {
+            const double tau = std::max(0.0, t - t_brake);
+            return tau <= t_acc ? u0 * tau + 0.5 * a * tau * tau
+                                : u0 * t_acc + 0.5 * a * t_acc * t_acc + vm * (tau - t_acc);
+          },
+          dir, s_out, margin_s);
+    };
+    // Whether that keeps the footprint the strip's half-width clear of the mover all along
+    // (crossing ahead of it with `margin_s` to spare).
+    auto in_time = [&](double dir, double v, double s_out, double margin_s) {
+      return drive_worst(dir, v, s_out, margin_s) >= 0.0;
+    };
+    // Braking now from the present forward speed (the reaction, then brake_decel_mps2) and
+    // then leaving the strip the better way — back out of it in reverse, or on across it
+    // forwards (from standing: the leave speeds at accel_mps2) — `s_out` ahead: worst_along().
+    auto stop_worst = [&](double s_out) {
+      const double v0 = std::max(0.0, v_now);
+      const double b = o_.brake_decel_mps2;
+      const double t_stop = o_.reaction_s + v0 / b;
+      const double s_stop = normal_stop_m(v0);
+      const double a = o_.accel_mps2;
+      auto leave_from_stop = [&](double sgn, double v_leave) {
+        const double t_acc = v_leave / a;
+        return worst_along(
+            [&](double t) {
+              if (t <= o_.reaction_s) return v0 * t;
+              if (t <= t_stop) {
+                const double tb = t - o_.reaction_s;
+                return v0 * o_.reaction_s + v0 * tb - 0.5 * b * tb * tb;
+              }
+              const double tau = t - t_stop;
+              const double d = tau <= t_acc ? 0.5 * a * tau * tau
+                                            : 0.5 * a * t_acc * t_acc + v_leave * (tau - t_acc);
+              return s_stop + sgn * d;
+            },
+            1.0, s_out, 0.0);
+      };
+      return std::max(leave_from_stop(-1.0, o_.leave_reverse_speed_mps),
+                      leave_from_stop(1.0, o_.leave_speed_mps));
     };
     if (inside) {
       const double t_here = arrival_s(p, p.along_m);
@@ -447,10 +493,26 @@ bool KeepClear::mover_paths(double now_s, const Pose2D& robot, const VelocityCom
           continue;  // the band drives out of it in time
         }
       }
-      if (t_here >= best_t) continue;
+      // Under way forwards across it (a crossing decided on outside, or under a stop asked
+      // for): on at the present speed where the way out below would brake (turning back is
+      // not free), if that keeps nearer clear of the mover than braking and leaving from
+      // where the brakes end (stop_worst()) and is predicted to pass it without contact.
+      double v_on = 0.0;
+      if (v_now > 0.1 && std::fabs(l) >= kMinCrossing && (v_req <= 1e-3 || dir_r > 0.0)) {
+        const double side = l > 0.0 ? 1.0 : -1.0;
+        const double s_out = (p.half_m - side * p.lat_m) / std::fabs(l);
+        const double v = std::max(v_now, v_req);
+        const double on = drive_worst(1.0, v, s_out, 0.0);
+        if ((on >= 0.0 || (on > -o_.mover_path_margin_m && on > stop_worst(s_out))) &&
+            way_out_free(c, robot, 1.0, s_out + normal_stop_m(v), p)) {
+          v_on = v;
+        }
+      }
+      if (t_here >= best_t && !(v_on > 0.0)) continue;
       // Forwards or in reverse, whichever leaves with more time to spare through free space.
       double best_score = -kInf;
       bool found = false;
+      VelocityCommand way;
       for (const double dir : {1.0, -1.0}) {
         const double v_leave = dir > 0.0 ? o_.leave_speed_mps : o_.leave_reverse_speed_mps;
         // Already driving out this way faster: not slower (slower is longer in the mover's
@@ -487,42 +549,59 @@ bool KeepClear::mover_paths(double now_s, const Pose2D& robot, const VelocityCom
           // d(dir·l)/dt = dir·cl·w: turn so that the heading crosses the line faster.
           w = side * dir * (cl > 0.0 ? 1.0 : -1.0) * o_.leave_turn_rate_radps;
         }
-        leave = {dir * v, w};
+        way = {dir * v, w};
       }
-      if (found) {
+      if (v_on > 0.0 && (!found || way.linear_mps < v_now)) {
+        driving_out = true;
+        r.keep_mps = std::max(r.keep_mps, v_on);
+        if (id == 0) id = p.id;
+        continue;
+      }
+      if (found && t_here < best_t) {
+        leave = way;
         leaving = true;
         best_t = t_here;
         id = p.id;
       }
       continue;
     }
-    // Outside: does the requested motion enter the strip, and cross it in time?
-    if (!(v_req > 1e-3) || std::fabs(l) < kMinLateral || dir_r < 0.0) continue;
+    // Outside: does the requested motion enter the strip, and cross it in time? A stop asked
+    // for under way (the navigator's, replanning when the band breaks on the mover) is a
+    // motion too: it may end inside the strip.
+    const bool asked = v_req > 1e-3;
+    if (!(asked || v_now > o_.commit_margin_mps)) continue;
+    if (std::fabs(l) < kMinLateral || dir_r < 0.0) continue;
     if (!(std::fabs(p.lat_m) >= p.half_m) || dir_r * l * p.lat_m >= 0.0) continue;
     const double s_in = (std::fabs(p.lat_m) - p.half_m) / std::fabs(l);
     const double s_out = (std::fabs(p.lat_m) + p.half_m) / std::fabs(l);
-    if (in_time(dir_r, v_req, s_out, tm)) {
+    if (asked && in_time(dir_r, v_req, s_out, tm)) {
       cross_s_in = std::min(cross_s_in, s_in);
       continue;
     }
     double c_in = stopping_speed(s_in - o_.leave_standoff_m);
     // Too late to stop short of it: drive on if that crosses it clear of the mover (without
-    // the time margin, at least at leave_speed_mps), else stop as short as the brakes allow
-    // (and leave it from there).
+    // the time margin, at least at leave_speed_mps) — or nearer clear than stopping and
+    // leaving it from where the brakes end, standing in its way — else stop as short as the
+    // brakes allow (and leave it from there).
     if (c_in < std::max(0.0, v_now) - o_.commit_margin_mps) {
-      if (in_time(dir_r, std::max({v_now, v_req, o_.leave_speed_mps}), s_out, 0.0)) {
+      const double v_on = std::max({v_now, v_req, o_.leave_speed_mps});
+      const double cross = drive_worst(dir_r, v_on, s_out, 0.0);
+      if ((cross >= 0.0 || (cross > -o_.mover_path_margin_m && cross > stop_worst(s_out))) &&
+          way_out_free(c, robot, 1.0, s_out + normal_stop_m(v_on), p)) {
         driving_out = true;  // committed: no stop (the mover's, the watch's) may hold it in
+        r.keep_mps = std::max(r.keep_mps, v_on);
         if (id == 0) id = p.id;
         continue;
       }
       c_in = 0.0;
     }
+    if (!asked) continue;  // stopping already
     if (c_in < cap) {
       cap = c_in;
       if (!leaving) id = p.id;
     }
   }
-  return leaving;
+  return r;
 }
 
 std::span<const TrackedObstacle> KeepClear::watched_movers(
@@ -753,14 +832,13 @@ KeepClearOutput KeepClear::step_filter(double now_s, const Pose2D& robot,
   // The request as the movers' paths leave it (see driving_out below).
   VelocityCommand rq = req;
   if (o_.leave_mover_paths && !movers.empty()) {
-    VelocityCommand leave;
-    double cap = std::numeric_limits<double>::infinity();
-    std::uint32_t pid = 0;
-    bool driving_out = false;
-    double cross_s_in = std::numeric_limits<double>::infinity();
-    const bool leaving = mover_paths(now_s, robot, req, cur, c, movers, leave, cap, pid,
-                                     driving_out, cross_s_in, leave_dir_);
-    out.path_mover_id = pid;
+    const MoverPaths mp = mover_paths(now_s, robot, req, cur, c, movers, leave_dir_);
+    const VelocityCommand& leave = mp.leave;
+    const double cap = mp.cap_mps;
+    const bool driving_out = mp.driving_out;
+    const double cross_s_in = mp.cross_s_in_m;
+    const bool leaving = mp.leaving;
+    out.path_mover_id = mp.id;
     leave_dir_ = leaving ? (leave.linear_mps >= 0.0 ? 1.0 : -1.0) : 0.0;
     if (leaving) {
       // Standing in a mover's way: out of it sideways, within the base's limits.
@@ -790,6 +868,13 @@ KeepClearOutput KeepClear::step_filter(double now_s, const Pose2D& robot,
       const double keep = dir * cur.linear_mps;
       if (keep > dir * rq.linear_mps && speed_holds(c, robot, dir, keep, path_ahead)) {
         rq.linear_mps = dir * keep;
+        out.cmd.linear_mps = rq.linear_mps;
+      }
+      // Committed to crossing at a speed (its way checked free of all but the mover, whose
+      // marks a stop straight on would count): that speed, whatever the band or the
+      // navigator (replanning around the mover) asks, within the base's acceleration.
+      if (mp.keep_mps > rq.linear_mps) {
+        rq.linear_mps = std::min(mp.keep_mps, std::max(0.0, cur.linear_mps) + o_.accel_mps2 * dt_s);
         out.cmd.linear_mps = rq.linear_mps;
       }
     } else if (stop_inside) {

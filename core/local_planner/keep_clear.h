@@ -52,8 +52,16 @@
 //     line; outside it, where the mover check above stops the robot, the stop is moved to
 //     leave_standoff_m short of the strip's edge unless the robot crosses the strip that
 //     early (closest approach: the strip's half-width from the mover and from where it is
-//     mover_time_margin_s later). A lost mover is watched mover_memory_s, moved on; found
-//     again standing (turning round), it is watched both ways. The strip spans the line on
+//     mover_time_margin_s later). Too late to stop short of the strip (a stop from the
+//     present speed would end inside it), the robot drives on across it when that clears
+//     the mover by the half-width, or — predicted to pass it without contact — closer to it
+//     than the half-width but less deep in its way than braking and then leaving the strip
+//     from where the brakes end (either way out, at the base's limits); else it stops as
+//     short as it can and leaves from there. The same holds for a stop asked for under way
+//     (the navigator's, replanning when the band breaks on the mover): it may not end in
+//     the strip either. Crossing inside it, the robot keeps its speed instead of braking
+//     to leave by the way back under that rule. A lost mover is watched mover_memory_s, moved on;
+//     found again standing (turning round), it is watched both ways. The strip spans the line on
 //     both sides of the mover's way (a person turning round at the end of its walk comes
 //     back along it), but only ahead of the mover, where the constant-velocity prediction
 //     can reach the robot.
@@ -61,6 +69,7 @@
 
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <span>
 
 #include "core/common/expected.h"
@@ -288,17 +297,26 @@ class KeepClear {
   /// (the mover itself, nearest to a point, does not count).
   bool way_out_free(const ClearanceMap& c, const Pose2D& robot, double dir, double s_m,
                     const MoverPath& p) const noexcept;
-  /// The movers' paths: the leave command when the robot stands in one (true), else the
-  /// forward speed cap that keeps it out of them (`cap_mps`, inf: none); `driving_out`: in
-  /// one, the requested motion leaves it in time, or too late to stop short of one it
-  /// crosses it clear of the mover (no stop may hold it in); `cross_s_in_m`: the nearest
-  /// strip ahead the
-  /// requested motion crosses in time (inf: none).
-  bool mover_paths(double now_s, const Pose2D& robot, const VelocityCommand& requested,
-                   const VelocityCommand& current, const ClearanceMap& c,
-                   std::span<const TrackedObstacle> movers, VelocityCommand& leave, double& cap_mps,
-                   std::uint32_t& id, bool& driving_out, double& cross_s_in_m,
-                   double prev_dir) const noexcept;
+  /// What the movers' paths (see the file comment) make of the request.
+  struct MoverPaths {
+    bool leaving = false;  ///< standing in one: `leave` drives out of it
+    VelocityCommand leave;
+    /// The forward speed cap that keeps the robot out of them (inf: none).
+    double cap_mps = std::numeric_limits<double>::infinity();
+    std::uint32_t id = 0;  ///< the mover concerned (0: none)
+    /// In one, the requested motion leaves it in time, or, too late to stop short of one or
+    /// under way across one, driving on keeps clearer of the mover than a stop (no stop may
+    /// hold it in) ...
+    bool driving_out = false;
+    /// ... at this forward speed at least where the decision counted on it (0: the request's).
+    double keep_mps = 0.0;
+    /// The nearest strip ahead the requested motion crosses in time (inf: none).
+    double cross_s_in_m = std::numeric_limits<double>::infinity();
+  };
+  /// `prev_dir`: the way out chosen last cycle (±1, 0: none).
+  MoverPaths mover_paths(double now_s, const Pose2D& robot, const VelocityCommand& requested,
+                         const VelocityCommand& current, const ClearanceMap& c,
+                         std::span<const TrackedObstacle> movers, double prev_dir) const noexcept;
 
   /// The movers watched this cycle: `movers` and the remembered ones it lost (moved on to
   /// `now_s`), in merged_; the memory updated. Returns merged_'s span.

@@ -1822,8 +1822,12 @@ struct Walk {
   VelocityCommand cur;
   Point2D walker{-3.0, 0.0};
   Point2D walker_v{0.8, 0.0};
-  bool walker_moving = true;  // the tracker's verdict
-  bool walker_seen = true;    // in the tracker's output at all
+  bool walker_moving = true;   // the tracker's verdict
+  bool walker_seen = true;     // in the tracker's output at all
+  bool walker_in_map = false;  // on the clearance map too (the costmap's marks of it)
+  /// The base follows the output within these (the safety supervisor's ramps; 0: exactly).
+  double base_accel_mps2 = 0.0;
+  double base_decel_mps2 = 0.0;
   double t_s = 10.0;
   static constexpr double kDt = 0.01;
   explicit Walk(const KeepClearOptions& opt = {}) : o(opt) {
@@ -1837,6 +1841,10 @@ struct Walk {
     t_s += kDt;
     walker.x_m += walker_v.x_m * kDt;
     walker.y_m += walker_v.y_m * kDt;
+    if (walker_in_map) {
+      map.centre = walker;
+      map.radius_m = 0.25;
+    }
     TrackedObstacle m;
     m.id = 7;
     m.position = walker;
@@ -1851,7 +1859,14 @@ struct Walk {
         walker_seen && walker_moving ? tracks : std::span<const TrackedObstacle>{};
     const KeepClearOutput out = kc.step(t_s, robot, want, cur, map, kDt, ahead, movers, tracks);
     if (move_robot) {
+      const VelocityCommand was = cur;
       cur = out.cmd;
+      if (base_decel_mps2 > 0.0) {
+        const bool braking = std::fabs(cur.linear_mps) < std::fabs(was.linear_mps) ||
+                             cur.linear_mps * was.linear_mps < 0.0;
+        const double dv = (braking ? base_decel_mps2 : base_accel_mps2) * kDt;
+        cur.linear_mps = std::clamp(cur.linear_mps, was.linear_mps - dv, was.linear_mps + dv);
+      }
       robot.x_m += cur.linear_mps * std::cos(robot.yaw_rad) * kDt;
       robot.y_m += cur.linear_mps * std::sin(robot.yaw_rad) * kDt;
       robot.yaw_rad = normalize_angle(robot.yaw_rad + cur.angular_radps * kDt);
@@ -2103,6 +2118,70 @@ TEST(KeepClearMoverPath, BadOptionsAreRejected) {
   o.leave_mover_paths = false;
   o.leave_speed_mps = 0.0;  // not checked when off
   EXPECT_TRUE(kc.init(o).ok());
+}
+
+namespace mover_path {
+
+/// A walker seen 0.8 m/s east along y = 0, `walker_x_m` west of a robot `robot_y_m` south of
+/// its line driving north at 0.95 m/s; the base ramps at the safety supervisor's limits and the
+/// walker is on the clearance map too. Runs 5 s asking for `request_mps`.
+struct Crossing {
+  double min_gap_m = 1e9;        // footprint to walker, edge to edge
+  double min_inside_mps = 1e9;   // slowest speed while in the strip
+  double max_y_m = -1e9;         // northmost while the walker is west of the robot
+  bool out_north_first = false;  // north of the strip before the walker reaches x = 0
+};
+Crossing cross(double walker_x_m, double robot_y_m, double request_mps) {
+  Walk w;
+  w.walker_in_map = true;
+  w.base_accel_mps2 = 0.5;
+  w.base_decel_mps2 = 1.0;
+  w.robot.y_m = robot_y_m;
+  w.cur = {0.95, 0.0};
+  w.walker.x_m = walker_x_m;
+  Crossing c;
+  for (int i = 0; i < 500; ++i) {
+    w.step({request_mps, 0.0});
+    c.min_gap_m = std::min(c.min_gap_m, w.gap());
+    if (std::fabs(w.robot.y_m) < w.half()) {
+      c.min_inside_mps = std::min(c.min_inside_mps, w.cur.linear_mps);
+    }
+    if (w.walker.x_m < 0.0) {
+      c.max_y_m = std::max(c.max_y_m, w.robot.y_m);
+      c.out_north_first |= w.robot.y_m > w.half();
+    }
+  }
+  return c;
+}
+
+}  // namespace mover_path
+
+TEST(KeepClearMoverPath, TooLateToStopShortItCrossesOnlyWhereThatIsPredictedContactFree) {
+  // 0.18 m short of the strip at 0.95 m/s a stop ends 0.4 m inside it. The walker 1.7 m
+  // away: driving on is predicted to pass it without contact, 0.15 m from the margin, and
+  // keeps clearer than stopping there and backing out (which leaves 0.1 m); 1.5 m away,
+  // driving on would touch it: the robot stops and backs out.
+  const mover_path::Crossing far = mover_path::cross(-1.7, -0.9, 0.95);
+  EXPECT_TRUE(far.out_north_first);
+  EXPECT_GE(far.min_inside_mps, 0.95 - 1e-9) << "no braking in the walker's way";
+  EXPECT_GT(far.min_gap_m, 0.12);
+  const mover_path::Crossing near = mover_path::cross(-1.5, -0.9, 0.95);
+  EXPECT_FALSE(near.out_north_first);
+  EXPECT_LT(near.min_inside_mps, 0.0) << "backed out";
+  EXPECT_GT(near.min_gap_m, 0.0);
+}
+
+TEST(KeepClearMoverPath, AStopAskedForUnderWayEndsOutsideAWalkersWay) {
+  // The navigator stops the robot to replan (the band broke on the walker). 0.18 m short of
+  // the strip the stop would end inside it: the robot drives on across it ahead of the walker
+  // 2 m away (the way free); 0.88 m short, the stop ends outside it and is kept.
+  const mover_path::Crossing late = mover_path::cross(-2.0, -0.9, 0.0);
+  EXPECT_TRUE(late.out_north_first);
+  EXPECT_GE(late.min_inside_mps, 0.95 - 1e-9);
+  EXPECT_GT(late.min_gap_m, 0.3);
+  const mover_path::Crossing early = mover_path::cross(-2.0, -1.6, 0.0);
+  EXPECT_LT(early.max_y_m, -0.72) << "stopped short of the strip";
+  EXPECT_GT(early.min_gap_m, 0.3);
 }
 
 }  // namespace
