@@ -503,8 +503,11 @@ KeepClear::MoverPaths KeepClear::mover_paths(double now_s, const Pose2D& robot,
         const double s_out = (p.half_m - side * p.lat_m) / std::fabs(l);
         const double v = std::max(v_now, v_req);
         const double on = drive_worst(1.0, v, s_out, 0.0);
-        if ((on >= 0.0 || (on > -o_.mover_path_margin_m && on > stop_worst(s_out))) &&
-            way_out_free(c, robot, 1.0, s_out + normal_stop_m(v), p)) {
+        const double stop = stop_worst(s_out);
+        // (A stop asked for is kept where stopping is no worse.)
+        const bool better =
+            on > -o_.mover_path_margin_m && (on > stop || (v_req > 1e-3 && on >= 0.0));
+        if (better && way_out_free(c, robot, 1.0, s_out + normal_stop_m(v), p)) {
           v_on = v;
         }
       }
@@ -583,11 +586,14 @@ KeepClear::MoverPaths KeepClear::mover_paths(double now_s, const Pose2D& robot,
     // the time margin, at least at leave_speed_mps) — or nearer clear than stopping and
     // leaving it from where the brakes end, standing in its way — else stop as short as the
     // brakes allow (and leave it from there).
+    // Under a stop asked for, only at the present speed and only where stopping is worse.
     if (c_in < std::max(0.0, v_now) - o_.commit_margin_mps) {
-      const double v_on = std::max({v_now, v_req, o_.leave_speed_mps});
+      const double v_on = asked ? std::max({v_now, v_req, o_.leave_speed_mps}) : v_now;
       const double cross = drive_worst(dir_r, v_on, s_out, 0.0);
-      if ((cross >= 0.0 || (cross > -o_.mover_path_margin_m && cross > stop_worst(s_out))) &&
-          way_out_free(c, robot, 1.0, s_out + normal_stop_m(v_on), p)) {
+      const double stop = stop_worst(s_out);
+      const bool on = asked ? cross >= 0.0 || (cross > -o_.mover_path_margin_m && cross > stop)
+                            : cross > -o_.mover_path_margin_m && cross > stop;
+      if (on && way_out_free(c, robot, 1.0, s_out + normal_stop_m(v_on), p)) {
         driving_out = true;  // committed: no stop (the mover's, the watch's) may hold it in
         r.keep_mps = std::max(r.keep_mps, v_on);
         if (id == 0) id = p.id;

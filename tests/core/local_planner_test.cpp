@@ -2182,6 +2182,11 @@ TEST(KeepClearMoverPath, AStopAskedForUnderWayEndsOutsideAWalkersWay) {
   const mover_path::Crossing early = mover_path::cross(-2.0, -1.6, 0.0);
   EXPECT_LT(early.max_y_m, -0.72) << "stopped short of the strip";
   EXPECT_GT(early.min_gap_m, 0.3);
+  // The walker 4 m away: the stop ends in the strip, but the robot can leave it long before
+  // the walker comes; stopping is no worse than driving on, so the stop is kept.
+  const mover_path::Crossing far = mover_path::cross(-4.0, -0.9, 0.0);
+  EXPECT_LT(far.min_inside_mps, 0.1) << "braked as asked";
+  EXPECT_GT(far.min_gap_m, 0.15) << "out of the strip (its margin kept) before the walker came";
 }
 
 }  // namespace
