@@ -345,6 +345,13 @@ double KeepClear::crossing_arrival_s(const MoverPath& p, double along_a,
   return arrival_s(p, std::max(-p.half_m, std::min(along_a, along_b)));
 }
 
+double KeepClear::accelerated_m(double t_s, double v0, double v) const noexcept {
+  const double a = o_.accel_mps2;
+  const double t_acc = (v - v0) / a;
+  if (t_s <= t_acc) return v0 * t_s + 0.5 * a * t_s * t_s;
+  return v0 * t_acc + 0.5 * a * t_acc * t_acc + v * (t_s - t_acc);
+}
+
 double KeepClear::travel_s(double s, double v0, double v) const noexcept {
   v = std::max(v, v0);
   if (!(v > 1e-3)) return std::numeric_limits<double>::infinity();
@@ -386,12 +393,6 @@ KeepClear::MoverPaths KeepClear::mover_paths(double now_s, const Pose2D& robot,
   constexpr double kMinLateral = 0.05;  // |sin| below this: driving straight never leaves
   constexpr double kMinCrossing = 0.5;  // |sin| from this: driving straight on crosses the line
   MoverPaths r;
-  VelocityCommand& leave = r.leave;
-  double& cap = r.cap_mps;
-  std::uint32_t& id = r.id;
-  bool& driving_out = r.driving_out;
-  double& cross_s_in = r.cross_s_in_m;
-  bool& leaving = r.leaving;
   double best_t = kInf;
   const double hx = std::cos(robot.yaw_rad);
   const double hy = std::sin(robot.yaw_rad);
@@ -433,15 +434,9 @@ KeepClear::MoverPaths KeepClear::mover_paths(double now_s, const Pose2D& robot,
       const double t_brake = v0 < 0.0 ? -v0 / o_.brake_decel_mps2 : 0.0;
       const double u0 = std::max(0.0, v0);
       const double vm = std::max(v, u0);
-      const double t_acc = (vm - u0) / o_.accel_mps2;
-      const double a = o_.accel_mps2;
       return worst_along(
-          [&](double t) {
-            const double tau = std::max(0.0, t - t_brake);
-            return tau <= t_acc ? u0 * tau + 0.5 * a * tau * tau
-                                : u0 * t_acc + 0.5 * a * t_acc * t_acc + vm * (tau - t_acc);
-          },
-          dir, s_out, margin_s);
+          [&](double t) { return accelerated_m(std::max(0.0, t - t_brake), u0, vm); }, dir, s_out,
+          margin_s);
     };
     // Whether that keeps the footprint the strip's half-width clear of the mover all along
     // (crossing ahead of it with `margin_s` to spare).
@@ -456,9 +451,7 @@ KeepClear::MoverPaths KeepClear::mover_paths(double now_s, const Pose2D& robot,
       const double b = o_.brake_decel_mps2;
       const double t_stop = o_.reaction_s + v0 / b;
       const double s_stop = normal_stop_m(v0);
-      const double a = o_.accel_mps2;
       auto leave_from_stop = [&](double sgn, double v_leave) {
-        const double t_acc = v_leave / a;
         return worst_along(
             [&](double t) {
               if (t <= o_.reaction_s) return v0 * t;
@@ -466,10 +459,7 @@ KeepClear::MoverPaths KeepClear::mover_paths(double now_s, const Pose2D& robot,
                 const double tb = t - o_.reaction_s;
                 return v0 * o_.reaction_s + v0 * tb - 0.5 * b * tb * tb;
               }
-              const double tau = t - t_stop;
-              const double d = tau <= t_acc ? 0.5 * a * tau * tau
-                                            : 0.5 * a * t_acc * t_acc + v_leave * (tau - t_acc);
-              return s_stop + sgn * d;
+              return s_stop + sgn * accelerated_m(t - t_stop, 0.0, v_leave);
             },
             1.0, s_out, 0.0);
       };
@@ -488,8 +478,8 @@ KeepClear::MoverPaths KeepClear::mover_paths(double now_s, const Pose2D& robot,
         // (in_time() counts on the present speed where it is the higher: step_filter() keeps
         // it on the way out.)
         if (in_time(dir_r, v_req, s_out, under_way ? 0.0 : tm)) {
-          driving_out = true;
-          if (id == 0) id = p.id;
+          r.driving_out = true;
+          if (r.id == 0) r.id = p.id;
           continue;  // the band drives out of it in time
         }
       }
@@ -503,10 +493,9 @@ KeepClear::MoverPaths KeepClear::mover_paths(double now_s, const Pose2D& robot,
         const double s_out = (p.half_m - side * p.lat_m) / std::fabs(l);
         const double v = std::max(v_now, v_req);
         const double on = drive_worst(1.0, v, s_out, 0.0);
-        const double stop = stop_worst(s_out);
         // (A stop asked for is kept where stopping is no worse.)
         const bool better =
-            on > -o_.mover_path_margin_m && (on > stop || (v_req > 1e-3 && on >= 0.0));
+            on > -o_.mover_path_margin_m && ((v_req > 1e-3 && on >= 0.0) || on > stop_worst(s_out));
         if (better && way_out_free(c, robot, 1.0, s_out + normal_stop_m(v), p)) {
           v_on = v;
         }
@@ -555,16 +544,16 @@ KeepClear::MoverPaths KeepClear::mover_paths(double now_s, const Pose2D& robot,
         way = {dir * v, w};
       }
       if (v_on > 0.0 && (!found || way.linear_mps < v_now)) {
-        driving_out = true;
+        r.driving_out = true;
         r.keep_mps = std::max(r.keep_mps, v_on);
-        if (id == 0) id = p.id;
+        if (r.id == 0) r.id = p.id;
         continue;
       }
       if (found && t_here < best_t) {
-        leave = way;
-        leaving = true;
+        r.leave = way;
+        r.leaving = true;
         best_t = t_here;
-        id = p.id;
+        r.id = p.id;
       }
       continue;
     }
@@ -578,7 +567,7 @@ KeepClear::MoverPaths KeepClear::mover_paths(double now_s, const Pose2D& robot,
     const double s_in = (std::fabs(p.lat_m) - p.half_m) / std::fabs(l);
     const double s_out = (std::fabs(p.lat_m) + p.half_m) / std::fabs(l);
     if (asked && in_time(dir_r, v_req, s_out, tm)) {
-      cross_s_in = std::min(cross_s_in, s_in);
+      r.cross_s_in_m = std::min(r.cross_s_in_m, s_in);
       continue;
     }
     double c_in = stopping_speed(s_in - o_.leave_standoff_m);
@@ -590,21 +579,20 @@ KeepClear::MoverPaths KeepClear::mover_paths(double now_s, const Pose2D& robot,
     if (c_in < std::max(0.0, v_now) - o_.commit_margin_mps) {
       const double v_on = asked ? std::max({v_now, v_req, o_.leave_speed_mps}) : v_now;
       const double cross = drive_worst(dir_r, v_on, s_out, 0.0);
-      const double stop = stop_worst(s_out);
-      const bool on = asked ? cross >= 0.0 || (cross > -o_.mover_path_margin_m && cross > stop)
-                            : cross > -o_.mover_path_margin_m && cross > stop;
+      const bool on =
+          (asked && cross >= 0.0) || (cross > -o_.mover_path_margin_m && cross > stop_worst(s_out));
       if (on && way_out_free(c, robot, 1.0, s_out + normal_stop_m(v_on), p)) {
-        driving_out = true;  // committed: no stop (the mover's, the watch's) may hold it in
+        r.driving_out = true;  // committed: no stop (the mover's, the watch's) may hold it in
         r.keep_mps = std::max(r.keep_mps, v_on);
-        if (id == 0) id = p.id;
+        if (r.id == 0) r.id = p.id;
         continue;
       }
       c_in = 0.0;
     }
     if (!asked) continue;  // stopping already
-    if (c_in < cap) {
-      cap = c_in;
-      if (!leaving) id = p.id;
+    if (c_in < r.cap_mps) {
+      r.cap_mps = c_in;
+      if (!r.leaving) r.id = p.id;
     }
   }
   return r;
@@ -840,13 +828,9 @@ KeepClearOutput KeepClear::step_filter(double now_s, const Pose2D& robot,
   if (o_.leave_mover_paths && !movers.empty()) {
     const MoverPaths mp = mover_paths(now_s, robot, req, cur, c, movers, leave_dir_);
     const VelocityCommand& leave = mp.leave;
-    const double cap = mp.cap_mps;
-    const bool driving_out = mp.driving_out;
-    const double cross_s_in = mp.cross_s_in_m;
-    const bool leaving = mp.leaving;
     out.path_mover_id = mp.id;
-    leave_dir_ = leaving ? (leave.linear_mps >= 0.0 ? 1.0 : -1.0) : 0.0;
-    if (leaving) {
+    leave_dir_ = mp.leaving ? (leave.linear_mps >= 0.0 ? 1.0 : -1.0) : 0.0;
+    if (mp.leaving) {
       // Standing in a mover's way: out of it sideways, within the base's limits.
       out.state = KeepClearState::kLeavingPath;
       const bool slowing = std::fabs(leave.linear_mps) < std::fabs(cur.linear_mps) ||
@@ -861,8 +845,8 @@ KeepClearOutput KeepClear::step_filter(double now_s, const Pose2D& robot,
     // Driving out of a mover's path in time, or crossing it in time where the mover's stop
     // would be inside it: the path's decision holds (stopping there is standing in its way).
     const bool stop_inside = mover_mode_ == PathMode::kStopping &&
-                             mover_conflict_m_ - mover_travel_m_ - o_.standoff_m > cross_s_in;
-    if (driving_out) {
+                             mover_conflict_m_ - mover_travel_m_ - o_.standoff_m > mp.cross_s_in_m;
+    if (mp.driving_out) {
       out.path_speed_cap_mps = std::numeric_limits<double>::infinity();
       out.conflict_distance_m = std::numeric_limits<double>::infinity();
       crossing = true;
@@ -891,7 +875,7 @@ KeepClearOutput KeepClear::step_filter(double now_s, const Pose2D& robot,
     // Kept out of the strip only where the mover's own check stops the robot anyway (its
     // stop is then at the strip's edge, not inside): crossings it lets through stay.
     if (mover_mode_ == PathMode::kStopping) {
-      out.path_speed_cap_mps = std::min(out.path_speed_cap_mps, cap);
+      out.path_speed_cap_mps = std::min(out.path_speed_cap_mps, mp.cap_mps);
     }
   }
 

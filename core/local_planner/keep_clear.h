@@ -291,6 +291,9 @@ class KeepClear {
   double arrival_s(const MoverPath& p, double along_m) const noexcept;
   /// When the mover reaches a robot driving from `along_a_m` to `along_b_m` ahead of it.
   double crossing_arrival_s(const MoverPath& p, double along_a_m, double along_b_m) const noexcept;
+  /// Distance driven in `t_s` from `v0_mps` (>= 0) accelerating at accel_mps2 up to `v_mps`
+  /// (>= v0_mps).
+  double accelerated_m(double t_s, double v0_mps, double v_mps) const noexcept;
   /// Time to drive `s_m` from `v0_mps` (>= 0) accelerating at accel_mps2 up to `v_mps`.
   double travel_s(double s_m, double v0_mps, double v_mps) const noexcept;
   /// Whether driving `dir` (±1) out `s_m` along the heading stays free of static obstacles
