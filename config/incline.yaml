@@ -192,6 +192,8 @@ local_planner:                 # Elastic Band, names as in eband_local_planner
   roll_off_clearance_m: 0.15     # ... at least this: the robot rolls off on the turn's last part
   slope_edge_clearance_m: 0.10   # on a slope the speed rule counts the free radius this much more
   slope_edge_min_pitch_rad: 0.035  # ... from this pitch (2 deg)
+  slope_free_way_lag_s: 0.1      # on a slope: up to the speed that stops within the free way
+                                 # ahead after this lag (the edges alongside do not slow it); <0 off
   yaw_goal_tolerance_rad: 0.18   # the final turn ends inside this (at most 0.6 x navigator's)
   goal_approach_miss_fraction: 0.5  # last stretch: no turning away from the goal heading while
                                     # straight on passes within this x xy tolerance (0: off)

@@ -147,6 +147,7 @@ ControllerOptions controller_options(const service::Config& c, Mode mode) {
   ctl.roll_off_clearance_m = lp.roll_off_clearance_m;
   ctl.slope_edge_clearance_m = lp.slope_edge_clearance_m;
   ctl.slope_edge_min_pitch_rad = lp.slope_edge_min_pitch_rad;
+  ctl.slope_free_way_lag_s = lp.slope_free_way_lag_s;
   // The controller stops inside this; the navigator checks the goal's own tolerance.
   ctl.xy_goal_tolerance_m =
       std::min(ctl.xy_goal_tolerance_m, 0.6 * c.navigator.default_tolerance_xy_m);

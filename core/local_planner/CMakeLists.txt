@@ -2,7 +2,7 @@
 # the LocalPlanner that combines them. Real-time safe after init.
 incline_library(NAME incline_core_local_planner
                 SOURCES elastic_band.cpp band_controller.cpp rotation_recovery.cpp
-                        local_planner.cpp keep_clear.cpp obstacle_tracker.cpp
+                        local_planner.cpp keep_clear.cpp obstacle_tracker.cpp free_way.cpp
                 LIBS incline_core_common incline_maps_costmap incline_maps_distance)
 incline_test(NAME core_local_planner_test
              SOURCES ${PROJECT_SOURCE_DIR}/tests/core/local_planner_test.cpp

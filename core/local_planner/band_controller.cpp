@@ -29,17 +29,24 @@ Point2D BandController::point_along(std::span<const Bubble> band, double distanc
   return band.back().center;
 }
 
-double BandController::clearance_slope_limit(double r, double pitch) const noexcept {
+double BandController::clearance_slope_limit(double r, double pitch,
+                                             double free_way_m) const noexcept {
   const double p = std::fabs(pitch);
-  if (o_.slope_edge_clearance_m > 0.0 && p >= o_.slope_edge_min_pitch_rad) {
-    r += o_.slope_edge_clearance_m;
-  }
+  const bool sloped = on_slope(pitch);
+  if (o_.slope_edge_clearance_m > 0.0 && sloped) r += o_.slope_edge_clearance_m;
   double v = o_.max_speed_mps;
   if (r < o_.slow_clearance_m) {
     const double s = std::clamp(
         (r - o_.stop_clearance_m) / (o_.slow_clearance_m - o_.stop_clearance_m), 0.0, 1.0);
     v = std::min(v, o_.min_speed_near_obstacles_mps +
                         s * (o_.max_speed_mps - o_.min_speed_near_obstacles_mps));
+  }
+  if (sloped && o_.slope_free_way_lag_s >= 0.0 && free_way_m > 0.0 && std::isfinite(free_way_m)) {
+    // The largest v with v·lag + v²/(2a) ≤ free way.
+    const double a = o_.max_decel_mps2;
+    const double al = a * o_.slope_free_way_lag_s;
+    const double way = -al + std::sqrt(al * al + 2.0 * a * free_way_m);
+    v = std::min(o_.max_speed_mps, std::max(v, way));
   }
   const double slope = std::min(1.0, p / o_.max_slope_rad);
   return std::min(v, o_.max_speed_mps * (1.0 - (1.0 - o_.slope_speed_factor) * slope));
@@ -91,7 +98,7 @@ bool BandController::early_goal_turn(const Pose2D& robot, std::span<const Bubble
 ControlOutput BandController::compute(const Pose2D& robot, std::span<const Bubble> band,
                                       bool band_ok, bool band_ends_at_goal,
                                       std::optional<double> goal_yaw, const VelocityCommand& cur,
-                                      double pitch, double dt) noexcept {
+                                      double pitch, double dt, double free_way_m) noexcept {
   ControlOutput out;
   if (!(dt > 0.0) || !std::isfinite(dt)) dt = 0.0;
   if (!band_ok || band.empty()) {
@@ -144,22 +151,23 @@ ControlOutput BandController::compute(const Pose2D& robot, std::span<const Bubbl
     state_ = ControlState::kTurningAtStart;  // the band turned sharply: turn in place again
   }
   if (state_ == ControlState::kTurningAtStart) {
-    if (std::fabs(e) <= o_.rotate_in_place_until_rad) {
-      state_ = ControlState::kFollowing;
-    } else if (std::fabs(e) <= o_.rotate_in_place_above_rad && std::fabs(cur.linear_mps) > 0.05) {
-      state_ = ControlState::kFollowing;  // already rolling and roughly aligned: just steer
-    } else if (std::fabs(e) <= o_.roll_off_heading_rad &&
-               band.front().radius_m >= o_.roll_off_clearance_m) {
-      state_ = ControlState::kFollowing;  // room around: roll off on the turn's last part
-    } else {
+    const bool aligned = std::fabs(e) <= o_.rotate_in_place_until_rad;
+    // Already rolling and roughly aligned: just steer.
+    const bool rolling =
+        std::fabs(e) <= o_.rotate_in_place_above_rad && std::fabs(cur.linear_mps) > 0.05;
+    // Room around: roll off on the turn's last part.
+    const bool roll_off =
+        std::fabs(e) <= o_.roll_off_heading_rad && band.front().radius_m >= o_.roll_off_clearance_m;
+    if (!aligned && !rolling && !roll_off) {
       out.cmd = limit({0.0, turn_in_place(e)}, cur, dt, o_.max_decel_mps2);
       out.state = state_;
       return out;
     }
+    state_ = ControlState::kFollowing;
   }
 
   // Speed limit: obstacles (the robot's own bubble), slope, and stopping at the band's end.
-  double vmax = clearance_slope_limit(band.front().radius_m, pitch);
+  double vmax = clearance_slope_limit(band.front().radius_m, pitch, free_way_m);
   // Reach the end of the band (the goal, or a temporary end) at zero speed.
   const double short_m = band_ends_at_goal ? o_.goal_stop_short_m : 0.0;
   vmax = std::min(vmax, std::sqrt(2.0 * o_.max_decel_mps2 * std::max(0.0, to_end - short_m)));

@@ -8,6 +8,7 @@
 // and stops — at the emergency deceleration — when told the band is broken. Speed and
 // acceleration limits default to the Segway RMP100 (1.0 m/s, 1.0 rad/s). Real-time safe.
 
+#include <cmath>
 #include <optional>
 #include <span>
 
@@ -88,6 +89,14 @@ struct BandControllerOptions {
   // margin from it. 0: off.
   double slope_edge_clearance_m = 0.0;
   double slope_edge_min_pitch_rad = 0.03490658503988659;  ///< 2°
+  // On a slope (the same pitch) the obstacles' limit rises to what the free way along the
+  // robot's arc admits (compute()'s free_way_m, see free_way.h): a speed from which the robot,
+  // after this much command lag, stops within it at max_decel_mps2. The rule above reads the
+  // free radius in every direction, so a 1.2 m ramp held a robot on its centre line to
+  // 0.59 m/s for edges it drove along and never approached; obstacles ahead still shorten the
+  // free way. It only raises the limit (the rule above stays the floor); the slope's own limit
+  // still caps it. Negative: off.
+  double slope_free_way_lag_s = -1.0;
 };
 
 enum class ControlState {
@@ -119,10 +128,13 @@ class BandController {
   /// One control cycle. `band` from the robot onwards; `band_ends_at_goal` when its last
   /// bubble is the goal (else it is a temporary end: the robot slows to stop there);
   /// `goal_yaw_rad` the final heading if any; `current` the velocity now (the last command or
-  /// the measured one); `pitch_rad` the base pitch; `dt_s` the cycle period. Real-time safe.
+  /// the measured one); `pitch_rad` the base pitch; `dt_s` the cycle period; `free_way_m` the
+  /// free way along the robot's arc (free_way.h; 0: not known, the slope's free-way rule
+  /// is off). Real-time safe.
   ControlOutput compute(const Pose2D& robot, std::span<const Bubble> band, bool band_ok,
                         bool band_ends_at_goal, std::optional<double> goal_yaw_rad,
-                        const VelocityCommand& current, double pitch_rad, double dt_s) noexcept;
+                        const VelocityCommand& current, double pitch_rad, double dt_s,
+                        double free_way_m = 0.0) noexcept;
 
   [[nodiscard]] ControlState state() const noexcept { return state_; }
 
@@ -132,9 +144,15 @@ class BandController {
                                            double distance_m) noexcept;
 
   /// The speed limit of the obstacles and the slope for a robot whose own bubble has
-  /// `free_radius_m` at `pitch_rad`: the smaller of the two rules (see the options). Real-time
-  /// safe.
-  [[nodiscard]] double clearance_slope_limit(double free_radius_m, double pitch_rad) const noexcept;
+  /// `free_radius_m` at `pitch_rad`, with `free_way_m` of free way along its arc (0: not
+  /// known): the smaller of the two rules (see the options). Real-time safe.
+  [[nodiscard]] double clearance_slope_limit(double free_radius_m, double pitch_rad,
+                                             double free_way_m = 0.0) const noexcept;
+  /// True when `pitch_rad` counts as a slope for the slope-edge credit and the free-way rule.
+  /// Real-time safe.
+  [[nodiscard]] bool on_slope(double pitch_rad) const noexcept {
+    return std::fabs(pitch_rad) >= o_.slope_edge_min_pitch_rad;
+  }
 
  private:
   VelocityCommand limit(const VelocityCommand& want, const VelocityCommand& current, double dt_s,

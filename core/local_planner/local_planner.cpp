@@ -41,6 +41,15 @@ Expected<void> LocalPlanner::init(const LocalPlannerOptions& o) {
   k.brake_decel_mps2 = c.max_decel_mps2;
   // Out of the obstacle far enough for the band's first bubble.
   k.escape_gap_m = std::max(k.escape_gap_m, o.band.min_bubble_radius_m + 0.01);
+  if (!std::isfinite(c.slope_free_way_lag_s) || c.slope_free_way_lag_s > 1.0) {
+    return Error{"band controller: slope_free_way_lag_s must be finite and <= 1 s"};
+  }
+  // The free way is read as far as a stop from the top speed needs, one sample more.
+  free_way_ = FreeWayOptions{};
+  free_way_.robot_radius_m = o.band.robot_radius_m;
+  free_way_.stop_clearance_m = c.stop_clearance_m;
+  free_way_.max_m = std::max(0.0, c.slope_free_way_lag_s) * c.max_speed_mps +
+                    c.max_speed_mps * c.max_speed_mps / (2.0 * c.max_decel_mps2) + free_way_.step_m;
   if (auto r = keep_clear_.init(k); !r) return r;
   if (auto r = tracker_.init(o.tracker); !r) return r;
   mover_count_ = 0;
@@ -104,8 +113,16 @@ LocalPlannerOutput LocalPlanner::step(const Pose2D& robot, const VelocityCommand
   const bool ok = bs == BandStatus::kOk;
   const auto bubbles = band_.bubbles();
   out.clearance_m = bubbles.empty() ? 0.0 : bubbles.front().radius_m;
+  // On a slope the speed may rise to what the way ahead admits (band_controller.h).
+  double way_m = 0.0;
+  if (ok && o_.control.slope_free_way_lag_s >= 0.0 && control_.on_slope(pitch_rad) &&
+      current.linear_mps >= 0.0) {
+    const double k = current.linear_mps > 0.05 ? current.angular_radps / current.linear_mps : 0.0;
+    way_m = free_way_m(clearance, robot, k, free_way_);
+  }
+  out.free_way_m = way_m;
   const auto c = control_.compute(robot, bubbles, ok, band_.reaches_path_end(), goal_yaw_, current,
-                                  pitch_rad, dt_s);
+                                  pitch_rad, dt_s, way_m);
   out.cmd = c.cmd;
   out.heading_error_rad = c.heading_error_rad;
   out.speed_limit_mps = c.speed_limit_mps;

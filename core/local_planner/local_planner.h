@@ -23,6 +23,7 @@
 #include "core/local_planner/band_controller.h"
 #include "core/local_planner/clearance.h"
 #include "core/local_planner/elastic_band.h"
+#include "core/local_planner/free_way.h"
 #include "core/local_planner/keep_clear.h"
 #include "core/local_planner/obstacle_tracker.h"
 
@@ -57,6 +58,7 @@ struct LocalPlannerOutput {
   BandStatus band = BandStatus::kNoPath;
   int bubbles = 0;
   double clearance_m = 0.0;  ///< free radius around the robot (its bubble)
+  double free_way_m = 0.0;   ///< free way along its arc, read on slopes only (else 0)
   double heading_error_rad = 0.0;
   double speed_limit_mps = 0.0;
 };
@@ -114,6 +116,7 @@ class LocalPlanner {
   LocalPlannerOptions o_;
   ElasticBand band_;
   BandController control_;
+  FreeWayOptions free_way_;
   KeepClear keep_clear_;
   ObstacleTracker tracker_;
   std::array<TrackedObstacle, ObstacleTracker::kMaxTracks> movers_{};

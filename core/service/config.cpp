@@ -548,6 +548,7 @@ void read_all(Ctx& ctx, const YAML::Node& root, Config& c) {
     s.number("roll_off_clearance_m", e.roll_off_clearance_m, nonneg(10.0));
     s.number("slope_edge_clearance_m", e.slope_edge_clearance_m, nonneg(1.0));
     s.number("slope_edge_min_pitch_rad", e.slope_edge_min_pitch_rad, nonneg(std::numbers::pi / 2));
+    s.number("slope_free_way_lag_s", e.slope_free_way_lag_s, closed(-1.0, 1.0));
     s.number("yaw_goal_tolerance_rad", e.yaw_goal_tolerance_rad, positive(std::numbers::pi));
     s.number("goal_approach_miss_fraction", e.goal_approach_miss_fraction, probability());
     s.number("early_goal_turn_lag_s", e.early_goal_turn_lag_s, closed(-1.0, 1.0));

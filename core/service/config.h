@@ -265,6 +265,7 @@ struct LocalPlannerConfig {
   double roll_off_clearance_m = 0.15;
   double slope_edge_clearance_m = 0.10;
   double slope_edge_min_pitch_rad = 0.035;
+  double slope_free_way_lag_s = 0.1;
   double yaw_goal_tolerance_rad = 0.18;
   double goal_approach_miss_fraction = 0.5;
   double early_goal_turn_lag_s = 0.1;

@@ -266,6 +266,12 @@ INCLINE_PEOPLE_TASK(e32);
 INCLINE_PEOPLE_TASK(e44);
 INCLINE_PEOPLE_TASK(w12);
 INCLINE_PEOPLE_TASK(line65);
+// Someone walking up the ramp ahead of the robot, too narrow to pass (the slope's free-way rule;
+// tests/bench/scenarios/: not one of the product's tasks).
+BENCHMARK_CAPTURE(BM_TaskSeeds, people_ramp_follow,
+                  std::string("../../tests/bench/scenarios/ramp_follow"))
+    ->Iterations(1)
+    ->Unit(benchmark::kSecond);
 
 }  // namespace
 

@@ -1,5 +1,7 @@
 // controller_options(): the configuration file's keep_clear section reaches the filter, and the
 // filter accepts what the configuration accepts.
+#include <string>
+
 #include <gtest/gtest.h>
 
 #include "core/controller/options.h"
@@ -215,6 +217,34 @@ TEST(ControllerOptionsTurns, CapsOnBothSides) {
   EXPECT_NEAR(ctl.goal_stop_short_m, 0.045, 1e-12);
   // The defaults: the ramp credit is the traverse map's slope-edge band.
   EXPECT_DOUBLE_EQ(ctl.slope_edge_clearance_m, 0.10);
+}
+
+// The slope's free-way rule: on by default (0.1 s of lag), off below zero, its range checked,
+// and both ends of the range initialise the local planner.
+TEST(ControllerOptionsTurns, SlopeFreeWayLagReachesTheControllerWithinItsRange) {
+  EXPECT_DOUBLE_EQ(controller_options(service::Config{}, Mode::kNavigate)
+                       .local_planner.control.slope_free_way_lag_s,
+                   0.1);
+  for (const double lag : {-1.0, 0.0, 0.25, 1.0}) {
+    const std::string text =
+        "local_planner:\n  slope_free_way_lag_s: " + std::to_string(lag) + "\n";
+    const auto o = controller_options(parse_ok(text), Mode::kNavigate).local_planner;
+    EXPECT_DOUBLE_EQ(o.control.slope_free_way_lag_s, lag) << text;
+    LocalPlanner lp;
+    const auto r = lp.init(o);
+    EXPECT_TRUE(r.ok()) << text << (r.ok() ? "" : r.error());
+  }
+  for (const char* bad : {"local_planner:\n  slope_free_way_lag_s: 1.01\n",
+                          "local_planner:\n  slope_free_way_lag_s: -1.01\n",
+                          "local_planner:\n  slope_free_way_lag_s: .nan\n"}) {
+    EXPECT_FALSE(
+        service::parse_config(bad, "t.yaml", std::string(INCLINE_SOURCE_DIR) + "/config").ok())
+        << bad;
+  }
+  LocalPlannerOptions o;
+  o.control.slope_free_way_lag_s = 1.5;  // the planner's own check, for callers without a file
+  LocalPlanner lp;
+  EXPECT_FALSE(lp.init(o).ok());
 }
 
 }  // namespace

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <numbers>
 #include <utility>
 #include <vector>
@@ -17,6 +18,7 @@
 #include "core/local_planner/band_controller.h"
 #include "core/local_planner/clearance.h"
 #include "core/local_planner/elastic_band.h"
+#include "core/local_planner/free_way.h"
 #include "core/local_planner/keep_clear.h"
 #include "core/local_planner/rotation_recovery.h"
 #include "maps/distance/distance_field.h"
@@ -525,6 +527,181 @@ TEST(LocalPlannerTurns, SlopeEdgeCreditOnBothSidesOfItsPitch) {
   o.slope_edge_clearance_m = 1.0;
   ctl.set_options(o);
   EXPECT_NEAR(ctl.clearance_slope_limit(r, 5.0 * pi / 180.0), 0.75, 1e-9);
+}
+
+// ---------------------------------------------------------------------------------------------
+// The free way on slopes: how far the robot drives on along its arc before its footprint comes
+// within the stop clearance of an obstacle (or nearer than it is), and the speed that admits.
+
+// A ramp-like corridor 1.2 m wide along x at y in [2.4, 3.6] (its edges marked as walls).
+World ramp_corridor() {
+  World w;
+  w.box(0.0, 0.0, 10.0, 2.375);
+  w.box(0.0, 3.625, 10.0, 6.0);
+  w.update();
+  return w;
+}
+
+TEST(FreeWay, AlongTheEdgesItIsFreeAndAWallAheadEndsIt) {
+  auto w = ramp_corridor();
+  const DistanceFieldClearance c(w.field);
+  FreeWayOptions o;  // footprint 0.32 m + stop clearance 0.05 m; read up to 1 m
+  // On the centre line, heading along the corridor: its edges are 0.6 m away (0.28 m from
+  // the footprint) and never approached.
+  EXPECT_NEAR(free_way_m(c, {1.0, 3.0, 0.0}, 0.0, o), 1.0, 1e-9);
+  // A wall across the corridor, its face at x = 2.0: the footprint plus 0.05 m reaches it
+  // 0.63 m ahead (the last free sample: within a step and the grid's cell of it).
+  w.box(2.0, 2.4, 2.2, 3.6);
+  w.update();
+  const double d = free_way_m(c, {1.0, 3.0, 0.0}, 0.0, o);
+  EXPECT_GE(d, 0.55);
+  EXPECT_LE(d, 0.68 + 1e-9);
+  // Facing away from it: free again.
+  EXPECT_NEAR(free_way_m(c, {1.5, 3.0, pi}, 0.0, o), 1.0, 1e-9);
+}
+
+TEST(FreeWay, AHeadingOrAnArcTowardsAnEdgeShortensItOnBothSidesOfTheMargin) {
+  const auto w = ramp_corridor();
+  const DistanceFieldClearance c(w.field);
+  FreeWayOptions o;
+  // Straight at 0.3 rad to the corridor: 0.23 m to give up sideways, reached after ~0.77 m.
+  const double steep = free_way_m(c, {1.0, 3.0, 0.3}, 0.0, o);
+  EXPECT_GT(steep, 0.6);
+  EXPECT_LT(steep, 0.85);
+  // At 0.15 rad the same 0.23 m takes 1.5 m: free within the metre read.
+  EXPECT_NEAR(free_way_m(c, {1.0, 3.0, 0.15}, 0.0, o), 1.0, 1e-9);
+  // A left arc of 1 m radius from the centre line: 1 − cos s = 0.23 at s ≈ 0.69 m.
+  const double arc = free_way_m(c, {1.0, 3.0, 0.0}, 1.0, o);
+  EXPECT_GT(arc, 0.55);
+  EXPECT_LT(arc, 0.75);
+  // The same arc to the right is the mirror image.
+  EXPECT_NEAR(free_way_m(c, {1.0, 3.0, 0.0}, -1.0, o), arc, 1e-9);
+  // Curvature beyond max_curvature_per_m is read at it.
+  EXPECT_NEAR(free_way_m(c, {1.0, 3.0, 0.0}, 50.0, o),
+              free_way_m(c, {1.0, 3.0, 0.0}, o.max_curvature_per_m, o), 1e-9);
+}
+
+TEST(FreeWay, NearerThanTheMarginItMayDriveOnButNotCloser) {
+  const auto w = ramp_corridor();
+  const DistanceFieldClearance c(w.field);
+  FreeWayOptions o;
+  // 0.33 m from the lower edge (below the 0.37 m threshold): along the edge it is free ...
+  const Pose2D near{1.0, 2.4 + 0.33, 0.0};
+  ASSERT_LT(c.clearance_m(near.x_m, near.y_m), o.robot_radius_m + o.stop_clearance_m);
+  EXPECT_NEAR(free_way_m(c, near, 0.0, o), 1.0, 1e-9);
+  // ... towards it the way ends within the first cell it gets nearer by.
+  EXPECT_LT(free_way_m(c, {1.0, 2.4 + 0.33, -0.3}, 0.0, o), 0.3);
+  // Away from it: free.
+  EXPECT_NEAR(free_way_m(c, {1.0, 2.4 + 0.33, 0.3}, 0.0, o), 1.0, 1e-9);
+}
+
+TEST(FreeWay, TheMapsEdgeEndsItAndBadInputGivesNone) {
+  World w(3.0, 3.0);  // open: the only limit is the map's edge at x = 3
+  const DistanceFieldClearance c(w.field);
+  FreeWayOptions o;
+  const double d = free_way_m(c, {2.5, 1.5, 0.0}, 0.0, o);
+  EXPECT_GE(d, 0.45);
+  EXPECT_LE(d, 0.5 + 1e-9);
+  EXPECT_EQ(free_way_m(c, {-1.0, 1.5, 0.0}, 0.0, o), 0.0);  // outside the map
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(free_way_m(c, {1.0, 1.5, nan}, 0.0, o), 0.0);
+  EXPECT_EQ(free_way_m(c, {1.0, 1.5, 0.0}, nan, o), 0.0);
+  FreeWayOptions bad = o;
+  bad.step_m = 0.0;
+  EXPECT_EQ(free_way_m(c, {1.0, 1.5, 0.0}, 0.0, bad), 0.0);
+}
+
+TEST(LocalPlannerTurns, SlopeFreeWayRaisesTheLimitOnlyOnASlopeAndNeverLowersIt) {
+  BandControllerOptions o;  // slow 0.6 m, stop 0.05 m, min 0.15 m/s, decel 1 m/s²
+  o.slope_edge_min_pitch_rad = 2.0 * pi / 180.0;
+  o.slope_free_way_lag_s = 0.1;
+  BandController ctl(o);
+  const double r = 0.155;  // the café ramp's free radius
+  const double plain = 0.15 + (r - 0.05) / 0.55 * 0.85;
+  const double p5 = 5.0 * pi / 180.0;  // slope rule 0.75
+  // A free metre ahead on the slope: the slope's limit, not the free radius's.
+  EXPECT_NEAR(ctl.clearance_slope_limit(r, p5, 1.0), 0.75, 1e-9);
+  EXPECT_NEAR(ctl.clearance_slope_limit(r, -p5, 1.0), 0.75, 1e-9);  // downhill
+  // Flat, or below the slope's pitch: the free-radius rule alone.
+  EXPECT_NEAR(ctl.clearance_slope_limit(r, 1.9 * pi / 180.0, 1.0), plain, 1e-9);
+  EXPECT_NEAR(ctl.clearance_slope_limit(r, 0.0, 1.0), plain, 1e-9);
+  // Unknown free way (0), or the rule off: the free-radius rule.
+  EXPECT_NEAR(ctl.clearance_slope_limit(r, p5, 0.0), plain, 1e-9);
+  o.slope_free_way_lag_s = -1.0;
+  ctl.set_options(o);
+  EXPECT_NEAR(ctl.clearance_slope_limit(r, p5, 1.0), plain, 1e-9);
+  o.slope_free_way_lag_s = 0.1;
+  ctl.set_options(o);
+  // Both sides of 0.75: a stop from 0.75 after 0.1 s needs 0.075 + 0.28125 m.
+  const double need = 0.075 + 0.75 * 0.75 / 2.0;
+  EXPECT_NEAR(ctl.clearance_slope_limit(r, p5, need + 0.01), 0.75, 1e-9);
+  const double below = ctl.clearance_slope_limit(r, p5, need - 0.01);
+  EXPECT_LT(below, 0.75 - 1e-3);
+  EXPECT_NEAR(below * 0.1 + below * below / 2.0, need - 0.01, 1e-9);  // stops within it
+  // A short free way never lowers the limit under the free-radius rule: the floor holds.
+  EXPECT_NEAR(ctl.clearance_slope_limit(r, p5, 0.05), plain, 1e-9);
+  const double way_01 = -0.1 + std::sqrt(0.01 + 0.2);  // 0.1 m: just above the floor
+  ASSERT_GT(way_01, plain);
+  EXPECT_NEAR(ctl.clearance_slope_limit(r, p5, 0.1), way_01, 1e-9);
+}
+
+// The robot up a 1.2 m ramp at 4.76° (the café's): the speed it holds on the centre line with
+// the free-way rule and without it, and that it still stops short of a wall across the ramp.
+struct RampDrive {
+  double max_speed_mps = 0.0;
+  double min_clearance_m = 1e9;
+  double end_x_m = 0.0;
+  bool replan_requested = false;
+};
+
+RampDrive drive_up_ramp(double lag_s, bool wall) {
+  auto w = ramp_corridor();
+  if (wall) w.box(6.0, 2.4, 6.2, 3.6);
+  w.update();
+  const DistanceFieldClearance c(w.field);
+  LocalPlannerOptions lo;
+  lo.control.slope_edge_clearance_m = 0.1;
+  lo.control.slope_free_way_lag_s = lag_s;
+  LocalPlanner lp;
+  EXPECT_TRUE(lp.init(lo).ok());
+  Pose2D p{1.0, 3.0, 0.0};
+  EXPECT_EQ(lp.set_plan(line({1.0, 3.0}, {9.0, 3.0}), std::nullopt, p, c), BandStatus::kOk);
+  const double pitch = -4.76 * pi / 180.0;  // climbing (REP-103: nose up is negative)
+  RampDrive r;
+  VelocityCommand cur;
+  const double dt = 0.01;
+  for (double t = 0.0; t < 20.0; t += dt) {
+    const auto out = lp.step(p, cur, c, pitch, dt);
+    cur = out.cmd;
+    r.replan_requested = r.replan_requested || out.replan_requested;
+    p.x_m += cur.linear_mps * dt * std::cos(p.yaw_rad);
+    p.y_m += cur.linear_mps * dt * std::sin(p.yaw_rad);
+    p.yaw_rad = normalize_angle(p.yaw_rad + cur.angular_radps * dt);
+    r.max_speed_mps = std::max(r.max_speed_mps, cur.linear_mps);
+    r.min_clearance_m = std::min(r.min_clearance_m, c.clearance_m(p.x_m, p.y_m));
+    if (p.x_m > 8.5) break;
+  }
+  r.end_x_m = p.x_m;
+  return r;
+}
+
+TEST(LocalPlannerClosedLoop, UpANarrowRampTheFreeWayLetsItDriveAtTheSlopesLimit) {
+  const double slope_cap = 1.0 - 0.5 * 4.76 / 10.0;  // 0.762 m/s
+  const auto off = drive_up_ramp(-1.0, false);
+  const auto on = drive_up_ramp(0.1, false);
+  // Off: the free-radius rule (0.28 m + the 0.1 m credit) holds it well below the slope's cap.
+  EXPECT_LT(off.max_speed_mps, 0.7);
+  // On: the slope's own limit, and the footprint as far from the edges as before.
+  EXPECT_GT(on.max_speed_mps, slope_cap - 0.01);
+  EXPECT_LE(on.max_speed_mps, slope_cap + 1e-9);
+  EXPECT_GT(on.min_clearance_m, 0.32 + 0.2);
+  EXPECT_GT(on.end_x_m, 8.5);
+  EXPECT_FALSE(on.replan_requested);
+  // A wall across the ramp: it stops short of it, the footprint clear of it.
+  const auto walled = drive_up_ramp(0.1, true);
+  EXPECT_TRUE(walled.replan_requested);
+  EXPECT_LT(walled.end_x_m, 6.0 - 0.32);
+  EXPECT_GT(walled.min_clearance_m, 0.32);
 }
 
 TEST(LocalPlannerTurns, RollsOffAStartTurnOnBothSidesOfItsAngleAndClearance) {
