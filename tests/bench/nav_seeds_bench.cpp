@@ -272,6 +272,12 @@ BENCHMARK_CAPTURE(BM_TaskSeeds, people_ramp_follow,
                   std::string("../../tests/bench/scenarios/ramp_follow"))
     ->Iterations(1)
     ->Unit(benchmark::kSecond);
+// ... and someone coming down it towards the robot: a known failure, kept here so that it shows
+// (tests/bench/scenarios/ramp_headon.yaml).
+BENCHMARK_CAPTURE(BM_TaskSeeds, people_ramp_headon,
+                  std::string("../../tests/bench/scenarios/ramp_headon"))
+    ->Iterations(1)
+    ->Unit(benchmark::kSecond);
 
 }  // namespace
 
