@@ -14,6 +14,7 @@
 #include "core/controller/map_bundle.h"
 #include "core/controller/nav_run.h"
 #include "core/controller/run_picture.h"
+#include "core/local_planner/keep_clear.h"
 #include "core/service/config.h"
 #include "drivers/sim/task.h"
 
@@ -47,11 +48,13 @@ int run_nav(const NavArgs& a) {
     o.config = c->config;
   }
   o.realtime = a.realtime;
-  if (!a.quiet) o.log = [](const std::string& line) { std::fprintf(stderr, "%s\n", line.c_str()); };
+  if (!a.quiet) {
+    o.log = [](const std::string& line) { (void)std::fprintf(stderr, "%s\n", line.c_str()); };
+  }
   if (maps->laser_from_traversable) {
-    std::fprintf(stderr,
-                 "incline nav: %s has no laser.yaml; AMCL localizes in the traversable map\n",
-                 a.map.c_str());
+    (void)std::fprintf(stderr,
+                       "incline nav: %s has no laser.yaml; AMCL localizes in the traversable map\n",
+                       a.map.c_str());
   }
   auto res = controller::run_navigation(*task, *maps, o);
   if (!res) throw std::runtime_error(res.error());
@@ -66,33 +69,41 @@ int run_nav(const NavArgs& a) {
   if (!a.trace.empty()) {
     std::FILE* f = std::fopen(a.trace.c_str(), "w");
     if (f == nullptr) throw std::runtime_error("cannot write the trace '" + a.trace + "'");
-    std::fprintf(f,
-                 "t_s est_x est_y est_yaw true_x true_y true_z true_yaw v w state safety_stop "
-                 "local clearance\n");
+    (void)std::fprintf(
+        f,
+        "t_s est_x est_y est_yaw true_x true_y true_z true_yaw v w state safety_stop "
+        "local clearance keep movers mover path_mover\n");
     for (const auto& s : res->trace) {
-      std::fprintf(f, "%.3f %.3f %.3f %.3f %.3f %.3f %.3f %.3f %.3f %.3f %s %d %d %.2f\n", s.t_s,
-                   s.estimate.x_m, s.estimate.y_m, s.estimate.yaw_rad, s.truth.x_m, s.truth.y_m,
-                   s.truth.z_m, s.truth.yaw_rad, s.v_mps, s.w_radps, navigator::to_string(s.state),
-                   s.stopped_by_safety ? 1 : 0, s.local_status, s.clearance_m);
+      (void)std::fprintf(
+          f, "%.3f %.3f %.3f %.3f %.3f %.3f %.3f %.3f %.3f %.3f %s %d %d %.2f %s %d %u %u\n", s.t_s,
+          s.estimate.x_m, s.estimate.y_m, s.estimate.yaw_rad, s.truth.x_m, s.truth.y_m, s.truth.z_m,
+          s.truth.yaw_rad, s.v_mps, s.w_radps, navigator::to_string(s.state),
+          s.stopped_by_safety ? 1 : 0, s.local_status, s.clearance_m,
+          to_string(static_cast<KeepClearState>(s.keep_clear_state)), s.movers,
+          static_cast<unsigned>(s.mover_id), static_cast<unsigned>(s.path_mover_id));
     }
-    std::fclose(f);
+    const bool failed = std::ferror(f) != 0;
+    if (std::fclose(f) != 0 || failed) {
+      throw std::runtime_error("cannot write the trace '" + a.trace + "'");
+    }
   }
   const auto& r = res->report;
   const bool ok = service::report_success(r);
-  std::fprintf(stderr,
-               "incline nav: %s seed %llu: %s (%s) in %.1f s, %.2f m at %.2f m/s; plans %llu "
-               "(median %.2f ms, %llu replans); collisions %llu, stair entries %llu; "
-               "localization RMS %.3f m / %.2f deg; deadline misses %llu, heap allocations "
-               "after init %llu; wall %.1f s\n",
-               r.task.c_str(), static_cast<unsigned long long>(r.seed), ok ? "success" : "FAILED",
-               service::to_string(r.outcome), r.time_s, r.distance_m, r.avg_speed_mps,
-               static_cast<unsigned long long>(r.planning.count), r.planning.median_ms,
-               static_cast<unsigned long long>(r.planning.replans),
-               static_cast<unsigned long long>(r.safety.collisions),
-               static_cast<unsigned long long>(r.safety.stair_entries), r.localization.rms_xy_m,
-               r.localization.rms_yaw_rad * 180.0 / 3.141592653589793,
-               static_cast<unsigned long long>(r.rt.deadline_misses),
-               static_cast<unsigned long long>(r.rt.heap_allocs_after_init), res->wall_s);
+  (void)std::fprintf(
+      stderr,
+      "incline nav: %s seed %llu: %s (%s) in %.1f s, %.2f m at %.2f m/s; plans %llu "
+      "(median %.2f ms, %llu replans); collisions %llu, stair entries %llu; "
+      "localization RMS %.3f m / %.2f deg; deadline misses %llu, heap allocations "
+      "after init %llu; wall %.1f s\n",
+      r.task.c_str(), static_cast<unsigned long long>(r.seed), ok ? "success" : "FAILED",
+      service::to_string(r.outcome), r.time_s, r.distance_m, r.avg_speed_mps,
+      static_cast<unsigned long long>(r.planning.count), r.planning.median_ms,
+      static_cast<unsigned long long>(r.planning.replans),
+      static_cast<unsigned long long>(r.safety.collisions),
+      static_cast<unsigned long long>(r.safety.stair_entries), r.localization.rms_xy_m,
+      r.localization.rms_yaw_rad * 180.0 / 3.141592653589793,
+      static_cast<unsigned long long>(r.rt.deadline_misses),
+      static_cast<unsigned long long>(r.rt.heap_allocs_after_init), res->wall_s);
   if (a.json) std::cout << res->json.dump() << '\n';
   return ok ? kExitOk : kExitFailed;
 }

@@ -124,6 +124,11 @@ struct Telemetry {
   bool scan = false;              ///< a new scan was taken this cycle
   std::uint8_t local_status = 0;  ///< LocalPlannerStatus of the band this cycle
   float clearance_m = 0.0F;       ///< the band's free radius around the robot
+  // The keep-clear filter this cycle (keep_clear.h; kClear when it did not run).
+  std::uint8_t keep_clear_state = 0;  ///< KeepClearState
+  std::uint8_t movers = 0;            ///< moving tracks the filter watches (capped at 255)
+  std::uint32_t mover_id = 0;         ///< the mover in conflict on the band ahead (0: none)
+  std::uint32_t path_mover_id = 0;    ///< the mover whose strip it leaves or keeps out of
 };
 
 struct ChannelOptions {

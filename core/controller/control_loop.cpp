@@ -224,7 +224,7 @@ void ControlLoop::stage_odometry(const rt::CycleInfo&) noexcept {
       scan_msg_->odom_z_m = os.z_m;
       scan_msg_->roll_rad = s.roll_rad;
       scan_msg_->pitch_rad = s.pitch_rad;
-      if (!ch_.scans.try_push(std::move(*scan_msg_))) {
+      if (!ch_.scans.try_push(*scan_msg_)) {
         ++counters_.scans_dropped;
         log(now_ns_, LogKind::kQueueFull, 2);
       }
@@ -391,7 +391,7 @@ void ControlLoop::stage_navigator(const rt::CycleInfo&) noexcept {
     log(now_ns_, LogKind::kPlanRequest, msg.request.id, msg.request.use_local_obstacles ? 1 : 0,
         msg.obstacle_count);
     const bool improve = msg.request.improve;
-    if (!ch_.plan_requests.try_push(std::move(msg))) {
+    if (!ch_.plan_requests.try_push(msg)) {
       // The navigator re-sends an unanswered request after plan_result_timeout_s.
       ++counters_.plan_requests_dropped;
       log(now_ns_, LogKind::kQueueFull, 1);
@@ -433,6 +433,9 @@ void ControlLoop::follow(std::uint32_t path_id, const navigator::Goal& goal, dou
 void ControlLoop::stage_band(const rt::CycleInfo& c) noexcept {
   const double dt_s = static_cast<double>(c.period_ns) * kNsToS;
   emergency_brake_ = false;  // set by the keep-clear filter below
+  keep_state_ = KeepClearState::kClear;
+  keep_mover_id_ = 0;
+  keep_path_mover_id_ = 0;
   if (o_.mode == Mode::kMapping) {
     if (ch_.joystick.fetch()) joystick_ = ch_.joystick.read_buffer();
     // A stick that stopped talking means stop (as a wireless joystick's dead-man switch).
@@ -478,6 +481,9 @@ void ControlLoop::stage_band(const rt::CycleInfo& c) noexcept {
                            {requested_.v_mps, requested_.w_radps}, current, *clearance_, dt_s);
     requested_ = {k.cmd.linear_mps, k.cmd.angular_radps};
     emergency_brake_ = k.emergency_brake;
+    keep_state_ = k.state;
+    keep_mover_id_ = k.mover_id;
+    keep_path_mover_id_ = k.path_mover_id;
   }
 }
 
@@ -545,6 +551,11 @@ void ControlLoop::stage_can_out(const rt::CycleInfo&) noexcept {
   t.scan = have_scan_;
   t.local_status = static_cast<std::uint8_t>(local_status_);
   t.clearance_m = static_cast<float>(local_clearance_m_);
+  t.keep_clear_state = static_cast<std::uint8_t>(keep_state_);
+  t.movers =
+      local_ ? static_cast<std::uint8_t>(std::min<std::size_t>(255, local_->mover_count())) : 0;
+  t.mover_id = keep_mover_id_;
+  t.path_mover_id = keep_path_mover_id_;
   if (amcl_) {
     const AmclEstimate& est = amcl_->estimate();
     t.amcl_health = health_code(est.health);

@@ -216,7 +216,10 @@ class ControlLoop {
   service::OperatorState operator_;
   safety::VelocityCommand requested_;
   bool emergency_brake_ = false;  ///< this cycle's request brakes for a near obstacle
-  bool base_starting_ = true;     ///< the base has not yet been ready (or faulted) since start
+  KeepClearState keep_state_ = KeepClearState::kClear;  ///< this cycle's, for the telemetry
+  std::uint32_t keep_mover_id_ = 0;
+  std::uint32_t keep_path_mover_id_ = 0;
+  bool base_starting_ = true;  ///< the base has not yet been ready (or faulted) since start
   safety::SafetyOutput safety_out_;
   std::uint64_t last_misses_ = 0;
   bool deadline_missed_ = false;

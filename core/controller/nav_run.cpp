@@ -333,6 +333,10 @@ Expected<NavRunResult> run_navigation(const drivers::sim::Task& task, const MapB
     s.stopped_by_safety = t.safety_state != safety::SafetyState::kRunning;
     s.local_status = t.local_status;
     s.clearance_m = static_cast<double>(t.clearance_m);
+    s.keep_clear_state = t.keep_clear_state;
+    s.movers = t.movers;
+    s.mover_id = t.mover_id;
+    s.path_mover_id = t.path_mover_id;
     if (s.tracking && !truth.empty()) {
       const double exy = std::hypot(t.estimate.x_m - s.truth.x_m, t.estimate.y_m - s.truth.y_m);
       const double eyaw = angle_diff(t.estimate.yaw_rad, s.truth.yaw_rad);

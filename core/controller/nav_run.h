@@ -54,6 +54,10 @@ struct TraceSample {
   bool stopped_by_safety = false;
   std::uint8_t local_status = 0;  ///< LocalPlannerStatus
   double clearance_m = 0.0;
+  std::uint8_t keep_clear_state = 0;  ///< KeepClearState
+  int movers = 0;                     ///< moving tracks watched
+  std::uint32_t mover_id = 0;         ///< mover in conflict ahead (0: none)
+  std::uint32_t path_mover_id = 0;    ///< mover whose strip the robot leaves or keeps out of
 };
 
 struct NavRunResult {

@@ -104,6 +104,8 @@ class LocalPlanner {
     mover_count_ = 0;
   }
   [[nodiscard]] const ObstacleTracker& tracker() const noexcept { return tracker_; }
+  /// The moving tracks keep_clear() watches (as of the last scan). Real-time safe.
+  [[nodiscard]] std::size_t mover_count() const noexcept { return mover_count_; }
 
   [[nodiscard]] const ElasticBand& band() const noexcept { return band_; }
   [[nodiscard]] const LocalPlannerOptions& options() const noexcept { return o_; }
