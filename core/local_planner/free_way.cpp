@@ -18,6 +18,7 @@ double free_way_m(const ClearanceMap& clearance, const Pose2D& robot, double cur
   // Where the robot is already nearer than the stop clearance it may still drive on, as long
   // as it does not come nearer (1 mm: the lookup's own noise along a wall).
   const double here = clearance.clearance_m(robot.x_m, robot.y_m);
+  if (!(here > o.robot_radius_m)) return 0.0;  // the footprint already touches an obstacle
   const double need = std::min(o.robot_radius_m + o.stop_clearance_m, here - 1e-3);
   const int n = static_cast<int>(std::floor(o.max_m / o.step_m + 1e-9));
   const double c0 = std::cos(robot.yaw_rad);

@@ -23,7 +23,8 @@ struct FreeWayOptions {
 /// Distance along the arc from `robot` with curvature `curvature_per_m` (> 0 turns left) to
 /// the first sample where the footprint's clearance falls below the threshold (robot radius +
 /// stop clearance, or the clearance at the robot less 1 mm where that is lower) or that the
-/// map does not cover; `max_m` when none does within it, 0 for invalid options or input.
+/// map does not cover; `max_m` when none does within it; 0 where the footprint already
+/// touches an obstacle, and for invalid options or input.
 /// At most max_m / step_m + 1 clearance lookups. Real-time safe.
 [[nodiscard]] double free_way_m(const ClearanceMap& clearance, const Pose2D& robot,
                                 double curvature_per_m, const FreeWayOptions& o) noexcept;

@@ -593,6 +593,14 @@ TEST(FreeWay, NearerThanTheMarginItMayDriveOnButNotCloser) {
   EXPECT_LT(free_way_m(c, {1.0, 2.4 + 0.33, -0.3}, 0.0, o), 0.3);
   // Away from it: free.
   EXPECT_NEAR(free_way_m(c, {1.0, 2.4 + 0.33, 0.3}, 0.0, o), 1.0, 1e-9);
+  // The footprint on the edge already (clearance at most its radius): no free way at all,
+  // even along it; just clear of it, along it is free again.
+  const Pose2D on{1.0, 2.67, 0.0};
+  ASSERT_LE(c.clearance_m(on.x_m, on.y_m), o.robot_radius_m);
+  EXPECT_EQ(free_way_m(c, on, 0.0, o), 0.0);
+  const Pose2D off{1.0, 2.73, 0.0};
+  ASSERT_GT(c.clearance_m(off.x_m, off.y_m), o.robot_radius_m);
+  EXPECT_NEAR(free_way_m(c, off, 0.0, o), 1.0, 1e-9);
 }
 
 TEST(FreeWay, TheMapsEdgeEndsItAndBadInputGivesNone) {
