@@ -17,6 +17,10 @@ service::Config parse_ok(const std::string& yaml) {
   return r.ok() ? r->config : service::Config{};
 }
 
+bool parses(const std::string& yaml) {
+  return service::parse_config(yaml, "t.yaml", std::string(INCLINE_SOURCE_DIR) + "/config").ok();
+}
+
 TEST(ControllerOptions, KeepClearSectionReachesTheFilter) {
   const auto c = parse_ok(
       "keep_clear:\n  enabled: false\n  watch_gap_m: 1.1\n  approach_speed_mps: 0.4\n"
@@ -154,9 +158,7 @@ TEST(ControllerOptionsTurns, LocalPlannerTurnAndRampFieldsReachTheController) {
   for (const char* bad : {"local_planner:\n  goal_approach_miss_fraction: 1.01\n",
                           "local_planner:\n  goal_approach_miss_fraction: -0.01\n",
                           "local_planner:\n  early_goal_turn_lag_s: 1.01\n"}) {
-    EXPECT_FALSE(
-        service::parse_config(bad, "t.yaml", std::string(INCLINE_SOURCE_DIR) + "/config").ok())
-        << bad;
+    EXPECT_FALSE(parses(bad)) << bad;
   }
   // The edges the file accepts initialise the local planner.
   LocalPlanner lp;
@@ -237,9 +239,7 @@ TEST(ControllerOptionsTurns, SlopeFreeWayLagReachesTheControllerWithinItsRange) 
   for (const char* bad : {"local_planner:\n  slope_free_way_lag_s: 1.01\n",
                           "local_planner:\n  slope_free_way_lag_s: -1.01\n",
                           "local_planner:\n  slope_free_way_lag_s: .nan\n"}) {
-    EXPECT_FALSE(
-        service::parse_config(bad, "t.yaml", std::string(INCLINE_SOURCE_DIR) + "/config").ok())
-        << bad;
+    EXPECT_FALSE(parses(bad)) << bad;
   }
   LocalPlannerOptions o;
   o.control.slope_free_way_lag_s = 1.5;  // the planner's own check, for callers without a file

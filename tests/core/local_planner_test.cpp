@@ -52,11 +52,12 @@ struct World {
   void update() { field.compute(grid); }
 };
 
-// A corridor 2 m wide along x at y in [2, 4] (walls below and above).
-World corridor() {
+// A corridor along x between walls up to y = below_m and from y = above_m (by default 2 m
+// wide at y in [2, 4]).
+World corridor(double below_m = 1.95, double above_m = 4.05) {
   World w;
-  w.box(0.0, 0.0, 10.0, 1.95);
-  w.box(0.0, 4.05, 10.0, 6.0);
+  w.box(0.0, 0.0, 10.0, below_m);
+  w.box(0.0, above_m, 10.0, 6.0);
   w.update();
   return w;
 }
@@ -535,11 +536,7 @@ TEST(LocalPlannerTurns, SlopeEdgeCreditOnBothSidesOfItsPitch) {
 
 // A ramp-like corridor 1.2 m wide along x at y in [2.4, 3.6] (its edges marked as walls).
 World ramp_corridor() {
-  World w;
-  w.box(0.0, 0.0, 10.0, 2.375);
-  w.box(0.0, 3.625, 10.0, 6.0);
-  w.update();
-  return w;
+  return corridor(2.375, 3.625);
 }
 
 TEST(FreeWay, AlongTheEdgesItIsFreeAndAWallAheadEndsIt) {
