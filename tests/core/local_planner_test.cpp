@@ -675,7 +675,7 @@ RampDrive drive_up_ramp(double lag_s, bool wall) {
   RampDrive r;
   VelocityCommand cur;
   const double dt = 0.01;
-  for (double t = 0.0; t < 20.0; t += dt) {
+  for (int i = 0; i < 2000; ++i) {  // 20 s
     const auto out = lp.step(p, cur, c, pitch, dt);
     cur = out.cmd;
     r.replan_requested = r.replan_requested || out.replan_requested;
