@@ -311,27 +311,41 @@ TEST_F(ServerTest, CommandsReachAControlThreadAndItsStatusComesBack) {
       std::this_thread::sleep_for(std::chrono::milliseconds(1));
     }
   });
+  // Stopped and joined however the test ends (a failed ASSERT returns early).
+  struct Joiner {
+    std::atomic<bool>& stop;
+    std::thread& thread;
+    ~Joiner() {
+      stop = true;
+      if (thread.joinable()) thread.join();
+    }
+  } joiner{stop, control};
   const int fd = connect_client();
+  // The status of the command with this id, polled until the control thread has applied it
+  // (a deadline, not a count of asks: on a loaded machine the thread may sleep for a while).
+  auto status_after = [&](const json& id) {
+    json st;
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+    while (std::chrono::steady_clock::now() < deadline) {
+      st = ask(fd, "status")["status"];
+      if (st.contains("last_command") && st["last_command"]["id"] == id) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    return st;
+  };
   const json a = ask(fd, "goal 7.5 2 0");
   ASSERT_EQ(a["ok"], true);
-  json st;
-  for (int i = 0; i < 500; ++i) {
-    st = ask(fd, "status")["status"];
-    if (st.contains("last_command") && st["last_command"]["id"] == a["id"]) break;
-  }
+  json st = status_after(a["id"]);
+  ASSERT_TRUE(st.contains("last_command")) << st.dump();
   EXPECT_EQ(st["last_command"]["result"], "accepted");
   EXPECT_EQ(st["state"], "localizing");  // the navigator took the goal
+  ASSERT_TRUE(st.contains("goal") && st["goal"].is_object()) << st.dump();
   EXPECT_DOUBLE_EQ(st["goal"]["x"].get<double>(), 7.5);
   const json b = ask(fd, "stop");
-  for (int i = 0; i < 500; ++i) {
-    st = ask(fd, "status")["status"];
-    if (st["last_command"]["id"] == b["id"]) break;
-  }
+  st = status_after(b["id"]);
   EXPECT_EQ(st["state"], "idle");
   EXPECT_EQ(st["reason"], "cancelled");
   EXPECT_EQ(st["safety"]["operator_stop"], true);
-  stop = true;
-  control.join();
   ::close(fd);
 }
 
