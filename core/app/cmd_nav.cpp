@@ -125,7 +125,8 @@ Command register_nav(CLI::App& parent) {
       ->check(CLI::PositiveNumber);
   sub->add_option("--config", a->config, "Robot configuration (default: built-in defaults)");
   sub->add_option("--trace", a->trace,
-                  "Per-cycle trace to write (text: time, estimate, truth, command, state)");
+                  "Per-cycle trace to write (text: time, estimate, truth, command, state, band, "
+                  "keep-clear filter)");
   sub->add_flag("--json", a->json, "Also print the report as one JSON object on stdout");
   sub->add_flag("--quiet", a->quiet, "No log lines on stderr (the summary line stays)");
   return {sub, [a] { return run_nav(*a); }};
