@@ -120,7 +120,6 @@ LocalPlannerOutput LocalPlanner::step(const Pose2D& robot, const VelocityCommand
     const double k = current.linear_mps > 0.05 ? current.angular_radps / current.linear_mps : 0.0;
     way_m = free_way_m(clearance, robot, k, free_way_);
   }
-  out.free_way_m = way_m;
   const auto c = control_.compute(robot, bubbles, ok, band_.reaches_path_end(), goal_yaw_, current,
                                   pitch_rad, dt_s, way_m);
   out.cmd = c.cmd;

@@ -58,7 +58,6 @@ struct LocalPlannerOutput {
   BandStatus band = BandStatus::kNoPath;
   int bubbles = 0;
   double clearance_m = 0.0;  ///< free radius around the robot (its bubble)
-  double free_way_m = 0.0;   ///< free way along its arc, read on slopes only (else 0)
   double heading_error_rad = 0.0;
   double speed_limit_mps = 0.0;
 };

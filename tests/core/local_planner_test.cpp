@@ -650,65 +650,6 @@ TEST(LocalPlannerTurns, SlopeFreeWayRaisesTheLimitOnlyOnASlopeAndNeverLowersIt) 
   EXPECT_NEAR(ctl.clearance_slope_limit(r, p5, 0.1), way_01, 1e-9);
 }
 
-// The robot up a 1.2 m ramp at 4.76° (the café's): the speed it holds on the centre line with
-// the free-way rule and without it, and that it still stops short of a wall across the ramp.
-struct RampDrive {
-  double max_speed_mps = 0.0;
-  double min_clearance_m = 1e9;
-  double end_x_m = 0.0;
-  bool replan_requested = false;
-};
-
-RampDrive drive_up_ramp(double lag_s, bool wall) {
-  auto w = ramp_corridor();
-  if (wall) w.box(6.0, 2.4, 6.2, 3.6);
-  w.update();
-  const DistanceFieldClearance c(w.field);
-  LocalPlannerOptions lo;
-  lo.control.slope_edge_clearance_m = 0.1;
-  lo.control.slope_free_way_lag_s = lag_s;
-  LocalPlanner lp;
-  EXPECT_TRUE(lp.init(lo).ok());
-  Pose2D p{1.0, 3.0, 0.0};
-  EXPECT_EQ(lp.set_plan(line({1.0, 3.0}, {9.0, 3.0}), std::nullopt, p, c), BandStatus::kOk);
-  const double pitch = -4.76 * pi / 180.0;  // climbing (REP-103: nose up is negative)
-  RampDrive r;
-  VelocityCommand cur;
-  const double dt = 0.01;
-  for (int i = 0; i < 2000; ++i) {  // 20 s
-    const auto out = lp.step(p, cur, c, pitch, dt);
-    cur = out.cmd;
-    r.replan_requested = r.replan_requested || out.replan_requested;
-    p.x_m += cur.linear_mps * dt * std::cos(p.yaw_rad);
-    p.y_m += cur.linear_mps * dt * std::sin(p.yaw_rad);
-    p.yaw_rad = normalize_angle(p.yaw_rad + cur.angular_radps * dt);
-    r.max_speed_mps = std::max(r.max_speed_mps, cur.linear_mps);
-    r.min_clearance_m = std::min(r.min_clearance_m, c.clearance_m(p.x_m, p.y_m));
-    if (p.x_m > 8.5) break;
-  }
-  r.end_x_m = p.x_m;
-  return r;
-}
-
-TEST(LocalPlannerClosedLoop, UpANarrowRampTheFreeWayLetsItDriveAtTheSlopesLimit) {
-  const double slope_cap = 1.0 - 0.5 * 4.76 / 10.0;  // 0.762 m/s
-  const auto off = drive_up_ramp(-1.0, false);
-  const auto on = drive_up_ramp(0.1, false);
-  // Off: the free-radius rule (0.28 m + the 0.1 m credit) holds it well below the slope's cap.
-  EXPECT_LT(off.max_speed_mps, 0.7);
-  // On: the slope's own limit, and the footprint as far from the edges as before.
-  EXPECT_GT(on.max_speed_mps, slope_cap - 0.01);
-  EXPECT_LE(on.max_speed_mps, slope_cap + 1e-9);
-  EXPECT_GT(on.min_clearance_m, 0.32 + 0.2);
-  EXPECT_GT(on.end_x_m, 8.5);
-  EXPECT_FALSE(on.replan_requested);
-  // A wall across the ramp: it stops short of it, the footprint clear of it.
-  const auto walled = drive_up_ramp(0.1, true);
-  EXPECT_TRUE(walled.replan_requested);
-  EXPECT_LT(walled.end_x_m, 6.0 - 0.32);
-  EXPECT_GT(walled.min_clearance_m, 0.32);
-}
-
 TEST(LocalPlannerTurns, RollsOffAStartTurnOnBothSidesOfItsAngleAndClearance) {
   BandControllerOptions o;
   o.rotate_in_place_above_rad = 0.6;
@@ -1105,13 +1046,15 @@ struct DriveResult {
   LocalPlannerStatus final = LocalPlannerStatus::kIdle;
   Pose2D pose;
   double min_clearance_m = 1e9;
+  double max_speed_mps = 0.0;
   double time_s = 0.0;
   bool replan_requested = false;
   bool turned_in_place_first = false;
 };
 
 DriveResult drive(LocalPlanner& lp, const World& w, Pose2D p, double max_time_s,
-                  const std::function<void(double, LocalPlanner&)>& event = {}) {
+                  const std::function<void(double, LocalPlanner&)>& event = {},
+                  double pitch_rad = 0.0) {
   const DistanceFieldClearance c(w.field);
   DriveResult r;
   VelocityCommand cur;
@@ -1119,7 +1062,7 @@ DriveResult drive(LocalPlanner& lp, const World& w, Pose2D p, double max_time_s,
   bool started = false;
   for (double t = 0.0; t < max_time_s; t += dt) {
     if (event) event(t, lp);
-    const auto out = lp.step(p, cur, c, 0.0, dt);
+    const auto out = lp.step(p, cur, c, pitch_rad, dt);
     if (!started) {
       r.turned_in_place_first = out.status == LocalPlannerStatus::kTurningInPlace;
       started = true;
@@ -1130,12 +1073,51 @@ DriveResult drive(LocalPlanner& lp, const World& w, Pose2D p, double max_time_s,
     p.y_m += cur.linear_mps * dt * std::sin(p.yaw_rad);
     p.yaw_rad = normalize_angle(p.yaw_rad + cur.angular_radps * dt);
     r.min_clearance_m = std::min(r.min_clearance_m, c.clearance_m(p.x_m, p.y_m));
+    r.max_speed_mps = std::max(r.max_speed_mps, cur.linear_mps);
     r.final = out.status;
     r.time_s = t;
     if (out.status == LocalPlannerStatus::kGoalReached && cur == VelocityCommand{}) break;
   }
   r.pose = p;
   return r;
+}
+
+// The robot up a 1.2 m ramp at 4.76° (the café's) to its top: the speed it holds on the centre
+// line with the free-way rule and without it, and that it still stops short of a wall across
+// the ramp.
+DriveResult drive_up_ramp(double lag_s, bool wall) {
+  auto w = ramp_corridor();
+  if (wall) w.box(6.0, 2.4, 6.2, 3.6);
+  w.update();
+  const DistanceFieldClearance c(w.field);
+  LocalPlannerOptions lo;
+  lo.control.slope_edge_clearance_m = 0.1;
+  lo.control.slope_free_way_lag_s = lag_s;
+  LocalPlanner lp;
+  EXPECT_TRUE(lp.init(lo).ok());
+  const Pose2D start{1.0, 3.0, 0.0};
+  EXPECT_EQ(lp.set_plan(line({1.0, 3.0}, {9.0, 3.0}), std::nullopt, start, c), BandStatus::kOk);
+  const double pitch = -4.76 * pi / 180.0;  // climbing (REP-103: nose up is negative)
+  return drive(lp, w, start, 20.0, {}, pitch);
+}
+
+TEST(LocalPlannerClosedLoop, UpANarrowRampTheFreeWayLetsItDriveAtTheSlopesLimit) {
+  const double slope_cap = 1.0 - 0.5 * 4.76 / 10.0;  // 0.762 m/s
+  const auto off = drive_up_ramp(-1.0, false);
+  const auto on = drive_up_ramp(0.1, false);
+  // Off: the free-radius rule (0.28 m + the 0.1 m credit) holds it well below the slope's cap.
+  EXPECT_LT(off.max_speed_mps, 0.7);
+  // On: the slope's own limit, and the footprint as far from the edges as before.
+  EXPECT_GT(on.max_speed_mps, slope_cap - 0.01);
+  EXPECT_LE(on.max_speed_mps, slope_cap + 1e-9);
+  EXPECT_GT(on.min_clearance_m, 0.32 + 0.2);
+  EXPECT_GT(on.pose.x_m, 8.5);
+  EXPECT_FALSE(on.replan_requested);
+  // A wall across the ramp: it stops short of it, the footprint clear of it.
+  const auto walled = drive_up_ramp(0.1, true);
+  EXPECT_TRUE(walled.replan_requested);
+  EXPECT_LT(walled.pose.x_m, 6.0 - 0.32);
+  EXPECT_GT(walled.min_clearance_m, 0.32);
 }
 
 TEST(LocalPlannerClosedLoop, DrivesAnLShapedCorridorToTheGoal) {
