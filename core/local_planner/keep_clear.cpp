@@ -373,6 +373,9 @@ bool KeepClear::way_out_free(const ClearanceMap& c, const Pose2D& robot, double 
     const double t = std::min(static_cast<double>(k) * step, d);
     const double px = robot.x_m + t * hx;
     const double py = robot.y_m + t * hy;
+    // Beyond the rolling costmap nothing is known (its clearance reads 0): the way is checked
+    // as far as the window reaches, and again every cycle as it rolls with the robot.
+    if (!c.covers(px, py)) break;
     const double cl = c.clearance_m(px, py);
     if (cl - o_.robot_radius_m > o_.stop_path_gap_m) continue;
     // The nearest obstacle there is the mover itself (its marks on the costmap): the way out

@@ -297,7 +297,9 @@ class KeepClear {
   /// Time to drive `s_m` from `v0_mps` (>= 0) accelerating at accel_mps2 up to `v_mps`.
   double travel_s(double s_m, double v0_mps, double v_mps) const noexcept;
   /// Whether driving `dir` (±1) out `s_m` along the heading stays free of static obstacles
-  /// (the mover itself, nearest to a point, does not count).
+  /// (the mover itself, nearest to a point, does not count), as far as the clearance map
+  /// reaches (the rolling costmap's window: beyond it nothing is known, and the way is
+  /// checked again as the window rolls on).
   bool way_out_free(const ClearanceMap& c, const Pose2D& robot, double dir, double s_m,
                     const MoverPath& p) const noexcept;
   /// What the movers' paths (see the file comment) make of the request.

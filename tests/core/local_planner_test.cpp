@@ -2067,6 +2067,50 @@ TEST(KeepClearMoverPath, AHeldRobotInAWalkersPathLeavesItSidewaysAndIsNeverTouch
   EXPECT_GT(min_gap, 0.1);
 }
 
+// Free space as the rolling costmap sees it: known only within its window around the robot
+// (the café's 3 m x 4 m), clearance 0 beyond.
+class WindowClearance final : public ClearanceMap {
+ public:
+  Point2D centre;
+  double half_x_m = 1.5;
+  double half_y_m = 2.0;
+  [[nodiscard]] double clearance_m(double x, double y) const noexcept override {
+    return covers(x, y) ? 10.0 : 0.0;
+  }
+  [[nodiscard]] bool covers(double x, double y) const noexcept override {
+    return std::fabs(x - centre.x_m) <= half_x_m && std::fabs(y - centre.y_m) <= half_y_m;
+  }
+};
+
+TEST(KeepClearMoverPath, AWayOutReachingPastTheCostmapsWindowIsNotAWall) {
+  // Facing the walker along its line (a person coming down a ramp), 3 m away: the way out
+  // runs along the line farther than the window reaches. Beyond the window nothing is known,
+  // nothing is in the way: the robot leaves, by the same rule as with the whole world known.
+  for (const bool windowed : {false, true}) {
+    KeepClearOptions o;
+    KeepClear kc;
+    ASSERT_TRUE(kc.init(o).ok());
+    WindowClearance window;
+    DiscClearance open;
+    open.centre = {50.0, 50.0};
+    const ClearanceMap& map = windowed ? static_cast<const ClearanceMap&>(window) : open;
+    const Pose2D robot{0.0, 0.0, std::numbers::pi};
+    window.centre = {robot.x_m, robot.y_m};
+    TrackedObstacle m;
+    m.id = 7;
+    m.position = {-3.0, 0.0};
+    m.velocity = {0.8, 0.0};
+    m.radius_m = 0.25;
+    m.first_seen_s = 9.0;
+    m.last_seen_s = 10.0;
+    m.moving = true;
+    const std::span<const TrackedObstacle> movers(&m, 1);
+    const KeepClearOutput out = kc.step(10.0, robot, {}, {}, map, 0.01, {}, movers, movers);
+    EXPECT_EQ(out.state, KeepClearState::kLeavingPath) << windowed;
+    EXPECT_EQ(out.path_mover_id, 7u) << windowed;
+  }
+}
+
 TEST(KeepClearMoverPath, TheStripsHalfWidthOnBothSides) {
   for (const double y : {-0.02, 0.02}) {
     mover_path::Walk w;
