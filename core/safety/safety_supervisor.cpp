@@ -161,8 +161,11 @@ VelocityCommand SafetySupervisor::limit(const VelocityCommand& req, bool emergen
     w = wc;
   }
 
-  // Acceleration, from what was commanded last cycle.
+  // Acceleration, from what was commanded last cycle. A request the other way brakes to zero
+  // first — at the braking limit, as a stop would — and speeds up the other way from there
+  // (the next cycles, at max_accel).
   const double dt = static_cast<double>(o.period_us) * 1e-6;
+  if (v * last_.v_mps < 0.0) v = 0.0;
   const double dv = v - last_.v_mps;
   const double dw = w - last_.w_radps;
   const bool braking = std::abs(v) < std::abs(last_.v_mps) && v * last_.v_mps >= 0.0;

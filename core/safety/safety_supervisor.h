@@ -4,7 +4,9 @@
 //
 // - Limits: speed (forward, reverse, yaw rate) and acceleration (speeding up, braking, yaw)
 //   clamp the command. With preserve_curvature the clamps scale v and w together, so the robot
-//   stays on the arc the planner chose instead of swinging wide.
+//   stays on the arc the planner chose instead of swinging wide. A command the other way
+//   (backing away while driving forwards) brakes to zero at the braking limit, as a stop
+//   does, and speeds up the other way from there.
 // - Stops: zero is commanded at once (the same cycle that sees the cause) on stale odometry,
 //   laser or localization, on a streak of deadline misses, on any driver fault flag, on an
 //   operator stop, and on a non-finite command. The base's own deceleration ramp brings it to

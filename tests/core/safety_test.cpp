@@ -353,11 +353,41 @@ TEST_F(SafetyTest, EmergencyBrakeNeverSpeedsUpOrTurnsHarderUnlimited) {
   o = step();
   EXPECT_FALSE(o.emergency_braked);
   EXPECT_DOUBLE_EQ(o.command.v_mps, 0.095);
-  // Reversing through zero is not braking: limited as always (max_accel * period).
+  // Reversing brakes to zero first: flagged, at once (never on into reverse unramped).
   in.requested = {-0.3, 0.015};
   o = step();
+  EXPECT_TRUE(o.emergency_braked);
+  EXPECT_DOUBLE_EQ(o.command.v_mps, 0.0);
+  // From zero the other way: max_accel * period, flagged or not.
+  o = step();
   EXPECT_FALSE(o.emergency_braked);
-  EXPECT_NEAR(o.command.v_mps, 0.09, 1e-12);
+  EXPECT_NEAR(o.command.v_mps, -0.005, 1e-12);
+}
+
+TEST_F(SafetyTest, ReversingBrakesAtTheBrakingLimitThenSpeedsUpAtTheAccelerationLimit) {
+  // Backing away from a person while driving towards them brakes as fast as a stop does
+  // (max_decel * period = 0.01 per cycle), not at the acceleration limit (0.005).
+  for (const double v0 : {0.3, -0.25}) {
+    arm();
+    settle({v0, 0.0});
+    const double sg = v0 > 0.0 ? 1.0 : -1.0;
+    in.requested = {-sg * 0.25, 0.0};
+    auto o = step();
+    EXPECT_TRUE(o.accel_limited) << v0;
+    EXPECT_NEAR(o.command.v_mps, v0 - sg * 0.01, 1e-12) << v0;
+    // Down to zero at 0.01 per cycle: a stop request brakes the same.
+    int cycles = 1;
+    while (o.command.v_mps * sg > 1e-9 && cycles < 1000) {
+      o = step();
+      ++cycles;
+    }
+    EXPECT_EQ(cycles, static_cast<int>(std::round(std::fabs(v0) / 0.01))) << v0;
+    EXPECT_NEAR(o.command.v_mps, 0.0, 1e-9) << v0;
+    // Then the other way at 0.005 per cycle.
+    const double at_zero = o.command.v_mps;
+    o = step();
+    EXPECT_NEAR(o.command.v_mps, at_zero - sg * 0.005, 1e-9) << v0;
+  }
 }
 
 TEST_F(SafetyTest, AccelerationLimitKeepsTheArc) {
