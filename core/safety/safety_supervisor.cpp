@@ -184,7 +184,9 @@ VelocityCommand SafetySupervisor::limit(const VelocityCommand& req, bool emergen
     out.emergency_braked = true;
     return {v, w};
   }
-  if (o.preserve_curvature) {
+  // A brake is never slowed by the turn rate's ramp: scaled together with a turn-rate change
+  // the yaw-acceleration limit allows only in part, it would end farther on.
+  if (o.preserve_curvature && !braking) {
     double s = 1.0;
     if (std::abs(dv) > lim_v) s = std::min(s, lim_v / std::abs(dv));
     if (std::abs(dw) > lim_w) s = std::min(s, lim_w / std::abs(dw));

@@ -4,7 +4,8 @@
 //
 // - Limits: speed (forward, reverse, yaw rate) and acceleration (speeding up, braking, yaw)
 //   clamp the command. With preserve_curvature the clamps scale v and w together, so the robot
-//   stays on the arc the planner chose instead of swinging wide. A command the other way
+//   stays on the arc the planner chose instead of swinging wide — except braking: |v| falls
+//   at the braking limit whatever the turn rate's ramp allows. A command the other way
 //   (backing away while driving forwards) brakes to zero at the braking limit, as a stop
 //   does, and speeds up the other way from there.
 // - Stops: zero is commanded at once (the same cycle that sees the cause) on stale odometry,

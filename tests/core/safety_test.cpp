@@ -399,6 +399,33 @@ TEST_F(SafetyTest, AccelerationLimitKeepsTheArc) {
   EXPECT_NEAR(o.command.v_mps / o.command.w_radps, 2.0, 1e-9);
 }
 
+TEST_F(SafetyTest, BrakingIsNotSlowedByTheTurnRatesRamp) {
+  // Braking out of a turn (slowing to 0.55 with the turn ending, as the keep-clear filter's
+  // leave does): the yaw rate falls at max_yaw_accel * period = 0.015 per cycle and |v| at
+  // max_decel * period = 0.01. Scaled with the turn rate's ramp (0.015 of the 0.3 asked) |v|
+  // would fall 0.0025 in the cycle instead: the robot ends farther on, towards what it brakes for.
+  arm();
+  settle({0.6, -0.3});
+  in.requested = {0.55, 0.0};
+  auto o = step();
+  EXPECT_TRUE(o.accel_limited);
+  EXPECT_NEAR(o.command.v_mps, 0.59, 1e-12);
+  EXPECT_NEAR(o.command.w_radps, -0.285, 1e-12);
+  // A brake within the braking limit goes through as asked, the turn rate ramping on.
+  in.requested = {0.585, 0.0};
+  o = step();
+  EXPECT_NEAR(o.command.v_mps, 0.585, 1e-12);
+  EXPECT_NEAR(o.command.w_radps, -0.27, 1e-12);
+  // Speeding up into a turn still keeps the arc (the other side of the rule): both scaled by
+  // the tighter of 0.005 / 0.2 and 0.015 / 0.3.
+  settle({0.2, 0.0});
+  in.requested = {0.4, 0.3};
+  o = step();
+  EXPECT_TRUE(o.accel_limited);
+  EXPECT_NEAR(o.command.v_mps, 0.205, 1e-12);
+  EXPECT_NEAR(o.command.w_radps, 0.0075, 1e-12);
+}
+
 TEST_F(SafetyTest, StaleOdometryOnBothSidesOfTheAge) {
   arm();
   settle({0.5, 0.0});
