@@ -168,7 +168,7 @@ VelocityCommand SafetySupervisor::limit(const VelocityCommand& req, bool emergen
   if (v * last_.v_mps < 0.0) v = 0.0;
   const double dv = v - last_.v_mps;
   const double dw = w - last_.w_radps;
-  const bool braking = std::abs(v) < std::abs(last_.v_mps) && v * last_.v_mps >= 0.0;
+  const bool braking = std::abs(v) < std::abs(last_.v_mps);  // same sign: zeroed above if not
   const double lim_v = (braking ? o.max_decel_mps2 : o.max_accel_mps2) * dt;
   const double lim_w = o.max_yaw_accel_radps2 * dt;
   if (emergency_brake && braking && std::abs(dv) > lim_v) {
