@@ -16,6 +16,9 @@ Expected<void> LocalPlanner::init(const LocalPlannerOptions& o) {
   if (!(c.xy_goal_tolerance_m > 0.0) || !(c.yaw_goal_tolerance_rad > 0.0)) {
     return Error{"band controller: goal tolerances must be > 0"};
   }
+  if (!(std::isfinite(o.band_mover_sweep_s) && o.band_mover_sweep_s >= 0.0)) {
+    return Error{"local planner: band_mover_sweep_s must be finite and >= 0"};
+  }
   if (!(c.goal_approach_miss_fraction >= 0.0 && c.goal_approach_miss_fraction <= 1.0)) {
     return Error{"band controller: goal_approach_miss_fraction must be in [0, 1]"};
   }
@@ -106,8 +109,13 @@ LocalPlannerOutput LocalPlanner::step(const Pose2D& robot, const VelocityCommand
   const double roll_m = current.linear_mps * current.linear_mps / (2.0 * o_.control.max_decel_mps2);
   const bool hold = in_goal_region(robot) &&
                     roll_m <= o_.band.min_bubble_radius_m - o_.band.min_turn_in_place_radius_m;
-  const BandStatus bs =
-      hold ? band_.hold(robot, clearance, roll_m) : band_.update(robot, clearance);
+  const SweptMoverClearance swept(clearance,
+                                  std::span<const TrackedObstacle>(movers_.data(), mover_count_),
+                                  o_.band_mover_sweep_s);
+  const bool sweep = o_.band_mover_sweep_s > 0.0 && mover_count_ > 0;
+  const BandStatus bs = hold    ? band_.hold(robot, clearance, roll_m)
+                        : sweep ? band_.update(robot, swept)
+                                : band_.update(robot, clearance);
   out.band = bs;
   out.bubbles = band_.size();
   const bool ok = bs == BandStatus::kOk;

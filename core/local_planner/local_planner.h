@@ -25,6 +25,7 @@
 #include "core/local_planner/elastic_band.h"
 #include "core/local_planner/free_way.h"
 #include "core/local_planner/keep_clear.h"
+#include "core/local_planner/mover_clearance.h"
 #include "core/local_planner/obstacle_tracker.h"
 
 namespace incline::core {
@@ -37,6 +38,10 @@ struct LocalPlannerOptions {
   KeepClearOptions keep_clear;
   /// The movers the keep-clear filter watches on the path ahead (observe_scan()).
   ObstacleTrackerOptions tracker;
+  /// The band keeps out of the way each tracked mover walks in the next this many seconds
+  /// (mover_clearance.h): it does not bend into a crossing person's way. 0: the band sees the
+  /// movers only as the costmap does, where they are.
+  double band_mover_sweep_s = 1.0;
 };
 
 enum class LocalPlannerStatus {

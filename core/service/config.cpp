@@ -553,6 +553,7 @@ void read_all(Ctx& ctx, const YAML::Node& root, Config& c) {
     s.number("goal_approach_miss_fraction", e.goal_approach_miss_fraction, probability());
     s.number("early_goal_turn_lag_s", e.early_goal_turn_lag_s, closed(-1.0, 1.0));
     s.number("heading_slow_deadband_rad", e.heading_slow_deadband_rad, nonneg(std::numbers::pi));
+    s.number("mover_sweep_s", e.mover_sweep_s, nonneg(5.0));
     s.finish();
   }
   {

@@ -270,6 +270,7 @@ struct LocalPlannerConfig {
   double goal_approach_miss_fraction = 0.5;
   double early_goal_turn_lag_s = 0.1;
   double heading_slow_deadband_rad = 0.0;
+  double mover_sweep_s = 1.0;
   friend bool operator==(const LocalPlannerConfig&, const LocalPlannerConfig&) = default;
 };
 

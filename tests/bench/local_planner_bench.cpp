@@ -1,13 +1,18 @@
 // Per-cycle cost of the local planner (core/local_planner) on the 3 m × 4 m local costmap: the
 // elastic band's update (follow, connect, deform, refine) and the whole LocalPlanner step
-// (band + controller), in free space and next to an obstacle that bends the band.
+// (band + controller), in free space and next to an obstacle that bends the band; and the band's
+// update on the clearance with the tracked movers' way swept in (mover_clearance.h), for one
+// mover and for the tracker's most (every clearance query then reads each mover).
 
+#include <array>
 #include <cmath>
+#include <span>
 #include <vector>
 
 #include <benchmark/benchmark.h>
 
 #include "core/local_planner/local_planner.h"
+#include "core/local_planner/mover_clearance.h"
 #include "maps/costmap/local_costmap.h"
 
 namespace incline::core {
@@ -48,6 +53,39 @@ void BM_BandUpdate(benchmark::State& state) {
   state.counters["bubbles"] = band.size();
 }
 BENCHMARK(BM_BandUpdate)->ArgName("obstacle")->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+
+// Movers walking along the corridor 1.3 m beside the path, 0.6 m apart (1 s of way: 0.8 m).
+void BM_BandUpdateSwept(benchmark::State& state) {
+  Scene s(false);
+  ElasticBand band;
+  (void)band.init({});
+  const CostmapClearance base(s.costmap);
+  std::array<TrackedObstacle, ObstacleTracker::kMaxTracks> movers{};
+  const auto n = static_cast<std::size_t>(state.range(0));
+  for (std::size_t i = 0; i < n; ++i) {
+    movers[i].position = {4.0 + 0.6 * static_cast<double>(i), 3.7};
+    movers[i].velocity = {0.8, 0.0};
+    movers[i].radius_m = 0.25;
+    movers[i].moving = true;
+  }
+  const SweptMoverClearance c(base, std::span<const TrackedObstacle>(movers.data(), n), 1.0);
+  maps::RobotAttitude a;
+  a.pose = {3.5, 5.0, 0.0};
+  s.costmap.update_without_scan(a, 0.0);
+  (void)band.set_path(s.path, a.pose, c);
+  for (int i = 0; i < 20; ++i) band.update(a.pose, c);
+  for (auto _ : state) {
+    const auto st = band.update(a.pose, c);
+    benchmark::DoNotOptimize(st);
+  }
+  state.counters["bubbles"] = band.size();
+}
+BENCHMARK(BM_BandUpdateSwept)
+    ->ArgName("movers")
+    ->Arg(0)
+    ->Arg(1)
+    ->Arg(ObstacleTracker::kMaxTracks)
+    ->Unit(benchmark::kMicrosecond);
 
 void BM_LocalPlannerStep(benchmark::State& state) {
   Scene s(state.range(0) != 0);

@@ -1,5 +1,6 @@
 // controller_options(): the configuration file's keep_clear section reaches the filter, and the
 // filter accepts what the configuration accepts.
+#include <limits>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -245,6 +246,33 @@ TEST(ControllerOptionsTurns, SlopeFreeWayLagReachesTheControllerWithinItsRange) 
   o.control.slope_free_way_lag_s = 1.5;  // the planner's own check, for callers without a file
   LocalPlanner lp;
   EXPECT_FALSE(lp.init(o).ok());
+}
+
+// The band's sweep of the movers' way: 1 s by default (the config's and the planner's own
+// default agree), off at 0, and the range checked on both sides in the file and in the planner.
+TEST(ControllerOptionsTurns, MoverSweepReachesTheBandWithinItsRange) {
+  EXPECT_DOUBLE_EQ(
+      controller_options(service::Config{}, Mode::kNavigate).local_planner.band_mover_sweep_s, 1.0);
+  EXPECT_DOUBLE_EQ(LocalPlannerOptions{}.band_mover_sweep_s, 1.0);
+  for (const double s : {0.0, 0.5, 5.0}) {
+    const std::string text = "local_planner:\n  mover_sweep_s: " + std::to_string(s) + "\n";
+    const auto o = controller_options(parse_ok(text), Mode::kNavigate).local_planner;
+    EXPECT_DOUBLE_EQ(o.band_mover_sweep_s, s) << text;
+    LocalPlanner lp;
+    const auto r = lp.init(o);
+    EXPECT_TRUE(r.ok()) << text << (r.ok() ? "" : r.error());
+  }
+  for (const char* bad :
+       {"local_planner:\n  mover_sweep_s: -0.01\n", "local_planner:\n  mover_sweep_s: 5.01\n",
+        "local_planner:\n  mover_sweep_s: .nan\n"}) {
+    EXPECT_FALSE(parses(bad)) << bad;
+  }
+  for (const double bad : {-0.01, std::numeric_limits<double>::infinity()}) {
+    LocalPlannerOptions o;
+    o.band_mover_sweep_s = bad;
+    LocalPlanner lp;
+    EXPECT_FALSE(lp.init(o).ok()) << bad;
+  }
 }
 
 }  // namespace

@@ -20,6 +20,7 @@
 #include "core/local_planner/elastic_band.h"
 #include "core/local_planner/free_way.h"
 #include "core/local_planner/keep_clear.h"
+#include "core/local_planner/mover_clearance.h"
 #include "core/local_planner/rotation_recovery.h"
 #include "maps/distance/distance_field.h"
 
@@ -1211,6 +1212,99 @@ TEST(LocalPlannerClosedLoop, NoPlanMeansStop) {
   out = lp.step({1.0, 3.0, 0.0}, {}, c, 0.0, 0.01);
   EXPECT_EQ(out.status, LocalPlannerStatus::kInvalidPlan);
   EXPECT_EQ(out.cmd, VelocityCommand{});
+}
+
+// ---- The movers' way swept into the band's clearance ---------------------------------------
+
+// Everywhere `d` metres free, known everywhere.
+class OpenClearance final : public ClearanceMap {
+ public:
+  explicit OpenClearance(double d) : d_(d) {}
+  [[nodiscard]] double clearance_m(double, double) const noexcept override { return d_; }
+  [[nodiscard]] bool covers(double x, double) const noexcept override { return x < 100.0; }
+
+ private:
+  double d_;
+};
+
+TrackedObstacle walker(Point2D at, Point2D velocity, double radius_m = 0.25) {
+  TrackedObstacle m;
+  m.position = at;
+  m.velocity = velocity;
+  m.radius_m = radius_m;
+  m.moving = true;
+  return m;
+}
+
+TEST(SweptMoverClearance, TheDiscSweptAlongTheVelocityForTheHorizonOnly) {
+  const OpenClearance open(10.0);
+  const std::array<TrackedObstacle, 1> m{walker({0.0, 0.0}, {0.8, 0.0})};
+  const SweptMoverClearance one(open, m, 1.0);  // the way from (0, 0) to (0.8, 0)
+  // Beside the way: 0.5 m from the segment, less the radius.
+  EXPECT_NEAR(one.clearance_m(0.4, 0.5), 0.25, 1e-12);
+  // Behind the walker the disc alone, ahead of the way's end the end's disc.
+  EXPECT_NEAR(one.clearance_m(-0.4, 0.3), 0.25, 1e-12);
+  EXPECT_NEAR(one.clearance_m(1.3, 0.0), 0.25, 1e-12);
+  // The horizon's end on both sides: 0.3 m beside (0.7, 0) is inside the way at 1 s and
+  // outside at 0.5 s (the way then ends at 0.4).
+  EXPECT_NEAR(one.clearance_m(0.7, 0.3), 0.05, 1e-12);
+  const SweptMoverClearance half(open, m, 0.5);
+  EXPECT_NEAR(half.clearance_m(0.7, 0.3), std::hypot(0.3, 0.3) - 0.25, 1e-12);
+  EXPECT_NEAR(half.clearance_m(0.4, 0.3), 0.05, 1e-12);
+  // Inside the way: 0, never negative.
+  EXPECT_EQ(one.clearance_m(0.5, 0.1), 0.0);
+  // A horizon of 0 (or below) and a mover standing still: the disc where it is.
+  for (const double h : {0.0, -1.0}) {
+    const SweptMoverClearance none(open, m, h);
+    EXPECT_NEAR(none.clearance_m(0.7, 0.3), std::hypot(0.7, 0.3) - 0.25, 1e-12) << h;
+  }
+  const std::array<TrackedObstacle, 1> still{walker({0.0, 0.0}, {0.0, 0.0})};
+  EXPECT_NEAR(SweptMoverClearance(open, still, 1.0).clearance_m(0.0, 1.0), 0.75, 1e-12);
+}
+
+TEST(SweptMoverClearance, TheNearerOfTheMapAndEachMoverAndTheMapsCover) {
+  const OpenClearance tight(0.1);
+  const std::array<TrackedObstacle, 2> m{walker({0.0, 0.0}, {0.8, 0.0}),
+                                         walker({5.0, 0.0}, {0.0, -1.0})};
+  const SweptMoverClearance c(tight, m, 1.0);
+  EXPECT_NEAR(c.clearance_m(0.4, 2.0), 0.1, 1e-12);    // the map is nearer
+  EXPECT_NEAR(c.clearance_m(0.4, 0.3), 0.05, 1e-12);   // the first mover is
+  EXPECT_NEAR(c.clearance_m(5.3, -0.6), 0.05, 1e-12);  // the second mover's way
+  EXPECT_NEAR(SweptMoverClearance(tight, {}, 1.0).clearance_m(0.4, 0.3), 0.1, 1e-12);
+  EXPECT_TRUE(c.covers(99.0, 0.0));
+  EXPECT_FALSE(c.covers(101.0, 0.0));
+}
+
+// A person beside the band's path, walking towards it: sized on where the person is, the band
+// bends away from them, in front of them, into where they walk in the next second; sized on
+// their way it keeps out of that way (here it goes round the way's far end).
+TEST(SweptMoverClearance, TheBandDoesNotBendInFrontOfACrossingPerson) {
+  const OpenClearance open(10.0);
+  const std::array<TrackedObstacle, 1> m{walker({3.0, -0.75}, {0.0, 0.8})};
+  const SweptMoverClearance now(open, m, 0.0);
+  const SweptMoverClearance way(open, m, 1.0);
+  const auto path = line({0.0, 0.0}, {7.0, 0.0});
+  // How deep the band's footprint reaches into the person's way in the next second.
+  const auto into_way = [&](const ElasticBand& b) {
+    double worst = 10.0;
+    for (const Bubble& x : b.bubbles()) {
+      worst = std::min(
+          worst, way.clearance_m(x.center.x_m, x.center.y_m) - ElasticBandOptions{}.robot_radius_m);
+    }
+    return worst;
+  };
+  auto plain = make_band();
+  ASSERT_EQ(plain.set_path(path, {0.0, 0.0, 0.0}, now), BandStatus::kOk);
+  for (int i = 0; i < 20; ++i) ASSERT_EQ(plain.update({0.0, 0.0, 0.0}, now), BandStatus::kOk);
+  double highest = -1.0;
+  for (const Bubble& x : plain.bubbles()) highest = std::max(highest, x.center.y_m);
+  EXPECT_GT(highest, 0.05);  // pushed away from the person: towards +y, their way
+  EXPECT_LT(into_way(plain), 0.0);
+  auto swept = make_band();
+  BandStatus st = swept.set_path(path, {0.0, 0.0, 0.0}, way);
+  for (int i = 0; i < 20 && st == BandStatus::kOk; ++i) st = swept.update({0.0, 0.0, 0.0}, way);
+  ASSERT_EQ(st, BandStatus::kOk);
+  EXPECT_GE(into_way(swept), 0.0);
 }
 
 // ---- Goal turn on a tight goal --------------------------------------------------------------
