@@ -200,7 +200,7 @@ local_planner:                 # Elastic Band, names as in eband_local_planner
   early_goal_turn_lag_s: 0.1     # the goal turn starts while braking once a stop, with this much
                                  # base lag, ends inside the xy tolerance (negative: off)
   mover_sweep_s: 1.0             # the band keeps out of where a tracked person walks in the next
-                                 # this many seconds: it bends behind a crossing person (0: off)
+                                 # this many seconds (0: off; docs/config.md)
 
 keep_clear:                    # people walking into the robot or its way (core/local_planner/keep_clear.h)
   enabled: true

@@ -1278,7 +1278,7 @@ TEST(SweptMoverClearance, TheNearerOfTheMapAndEachMoverAndTheMapsCover) {
 // A person beside the band's path, walking towards it: sized on where the person is, the band
 // bends away from them, in front of them, into where they walk in the next second; sized on
 // their way it keeps out of that way (here it goes round the way's far end).
-TEST(SweptMoverClearance, TheBandDoesNotBendInFrontOfACrossingPerson) {
+TEST(SweptMoverClearance, TheBandKeepsOutOfACrossingPersonsNextSecond) {
   const OpenClearance open(10.0);
   const std::array<TrackedObstacle, 1> m{walker({3.0, -0.75}, {0.0, 0.8})};
   const SweptMoverClearance now(open, m, 0.0);
