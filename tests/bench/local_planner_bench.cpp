@@ -36,11 +36,10 @@ struct Scene {
   }
 };
 
-void BM_BandUpdate(benchmark::State& state) {
-  Scene s(state.range(0) != 0);
+// The band's update on `c` with the robot at (3.5, 5), after 20 updates to settle it.
+void time_band_update(benchmark::State& state, Scene& s, const ClearanceMap& c) {
   ElasticBand band;
   (void)band.init({});
-  const CostmapClearance c(s.costmap);
   maps::RobotAttitude a;
   a.pose = {3.5, 5.0, 0.0};
   s.costmap.update_without_scan(a, 0.0);
@@ -52,13 +51,16 @@ void BM_BandUpdate(benchmark::State& state) {
   }
   state.counters["bubbles"] = band.size();
 }
+
+void BM_BandUpdate(benchmark::State& state) {
+  Scene s(state.range(0) != 0);
+  time_band_update(state, s, CostmapClearance(s.costmap));
+}
 BENCHMARK(BM_BandUpdate)->ArgName("obstacle")->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 // Movers walking along the corridor 1.3 m beside the path, 0.6 m apart (1 s of way: 0.8 m).
 void BM_BandUpdateSwept(benchmark::State& state) {
   Scene s(false);
-  ElasticBand band;
-  (void)band.init({});
   const CostmapClearance base(s.costmap);
   std::array<TrackedObstacle, ObstacleTracker::kMaxTracks> movers{};
   const auto n = static_cast<std::size_t>(state.range(0));
@@ -68,17 +70,8 @@ void BM_BandUpdateSwept(benchmark::State& state) {
     movers[i].radius_m = 0.25;
     movers[i].moving = true;
   }
-  const SweptMoverClearance c(base, std::span<const TrackedObstacle>(movers.data(), n), 1.0);
-  maps::RobotAttitude a;
-  a.pose = {3.5, 5.0, 0.0};
-  s.costmap.update_without_scan(a, 0.0);
-  (void)band.set_path(s.path, a.pose, c);
-  for (int i = 0; i < 20; ++i) band.update(a.pose, c);
-  for (auto _ : state) {
-    const auto st = band.update(a.pose, c);
-    benchmark::DoNotOptimize(st);
-  }
-  state.counters["bubbles"] = band.size();
+  time_band_update(
+      state, s, SweptMoverClearance(base, std::span<const TrackedObstacle>(movers.data(), n), 1.0));
 }
 BENCHMARK(BM_BandUpdateSwept)
     ->ArgName("movers")
