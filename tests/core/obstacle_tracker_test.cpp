@@ -2,21 +2,26 @@
 // ray-cast scans of discs, and of the keep-clear path watch's use of its movers: static
 // clusters never move, a walker's velocity, association of two walkers, a crossing cleared
 // in time against one stopped short of, and the seed-96 geometry (a walker behind nearer
-// table legs, which the clearance watch cannot see in time).
+// table legs, which the clearance watch cannot see in time); and the local planner's band on
+// a tracked walker's way (local_planner.mover_sweep_s), on and off.
 
 #include "core/local_planner/obstacle_tracker.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <numbers>
 #include <random>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
 
 #include "core/local_planner/clearance.h"
 #include "core/local_planner/keep_clear.h"
+#include "core/local_planner/local_planner.h"
+#include "core/local_planner/mover_clearance.h"
 
 namespace incline::core {
 namespace {
@@ -323,6 +328,63 @@ TEST(KeepClearMovers, AWalkerBehindNearerTableLegsIsSeenEarly) {
   EXPECT_TRUE(with.stopped);
   EXPECT_GE(with.stop_line_gap, 0.32 + 0.25 + 0.5 - 0.05);
   EXPECT_GT(with.min_person_gap, 0.3);
+}
+
+// Nothing in the way: 10 m free everywhere.
+class OpenClearanceForWay final : public ClearanceMap {
+ public:
+  [[nodiscard]] double clearance_m(double, double) const noexcept override { return 10.0; }
+  [[nodiscard]] bool covers(double, double) const noexcept override { return true; }
+};
+
+// ---- the band on the movers' way (local_planner.mover_sweep_s) -----------------------------
+
+// A standing robot with a plan straight east along y = 0; a walker 3 m ahead comes north
+// towards the path at 0.8 m/s. The local planner tracks it on ray-cast scans (observe_scan) and
+// steps on the clearance of where the walker is (as the costmap would). Returns how deep the
+// band's footprint reaches into the walker's next second at the end (< 0: into it) and the
+// movers tracked. On, the footprint ends 0.06 m outside the way; off, 0.32 m inside it.
+std::pair<double, std::size_t> band_into_walkers_way(double sweep_s) {
+  LocalPlannerOptions o;
+  o.band_mover_sweep_s = sweep_s;
+  LocalPlanner lp;
+  EXPECT_TRUE(lp.init(o).ok());
+  const Pose2D robot{0.0, 0.0, 0.0};
+  std::vector<Point2D> path;
+  for (int i = 0; i <= 70; ++i) path.push_back({0.1 * i, 0.0});
+  std::mt19937 rng{5};
+  constexpr double kDt = 0.01;
+  constexpr int kCycles = 60;
+  const auto person_at = [](int i) { return Disc{3.0, -1.23 + 0.8 * kDt * i, 0.25}; };
+  EXPECT_EQ(lp.set_plan(path, std::nullopt, robot, DiscClearance({person_at(0)})), BandStatus::kOk);
+  for (int i = 0; i <= kCycles; ++i) {
+    const Disc person = person_at(i);
+    if (i % 2 == 0) {  // scans at 50 Hz
+      const Pose2D laser = compose(robot, {0.15, 0.0, 0.0});
+      lp.observe_scan(cast(laser, {person}, 0.01, rng), laser, kDt * i);
+    }
+    (void)lp.step(robot, {}, DiscClearance({person}), 0.0, kDt);
+  }
+  const Disc end = person_at(kCycles);
+  const OpenClearanceForWay open;
+  const std::array<TrackedObstacle, 1> walker{
+      TrackedObstacle{0, {end.x, end.y}, {0.0, 0.8}, 0.25, 0.0, 0.0, true}};
+  const SweptMoverClearance way(open, walker, 1.0);
+  double worst = 10.0;
+  for (const Bubble& b : lp.band().bubbles()) {
+    worst = std::min(worst, way.clearance_m(b.center.x_m, b.center.y_m) - o.band.robot_radius_m);
+  }
+  return {worst, lp.mover_count()};
+}
+
+TEST(LocalPlannerMoverSweep, TheBandKeepsOutOfATrackedWalkersWayOnlyWithTheSweepOn) {
+  const auto [on, movers_on] = band_into_walkers_way(1.0);
+  const auto [off, movers_off] = band_into_walkers_way(0.0);
+  // The walker is tracked as a mover either way (the sweep needs the tracker's velocity).
+  EXPECT_EQ(movers_on, 1U);
+  EXPECT_EQ(movers_off, 1U);
+  EXPECT_GE(on, 0.0);
+  EXPECT_LT(off, 0.0);  // bent away from where the walker is: into where they walk next
 }
 
 }  // namespace
