@@ -112,10 +112,11 @@ LocalPlannerOutput LocalPlanner::step(const Pose2D& robot, const VelocityCommand
   const SweptMoverClearance swept(clearance,
                                   std::span<const TrackedObstacle>(movers_.data(), mover_count_),
                                   o_.band_mover_sweep_s);
+  // Off, the movers are only where the costmap marks them (no disc of their own added).
   const bool sweep = o_.band_mover_sweep_s > 0.0 && mover_count_ > 0;
-  const BandStatus bs = hold    ? band_.hold(robot, clearance, roll_m)
-                        : sweep ? band_.update(robot, swept)
-                                : band_.update(robot, clearance);
+  const ClearanceMap& band_clearance = sweep ? static_cast<const ClearanceMap&>(swept) : clearance;
+  const BandStatus bs =
+      hold ? band_.hold(robot, clearance, roll_m) : band_.update(robot, band_clearance);
   out.band = bs;
   out.bubbles = band_.size();
   const bool ok = bs == BandStatus::kOk;

@@ -330,13 +330,6 @@ TEST(KeepClearMovers, AWalkerBehindNearerTableLegsIsSeenEarly) {
   EXPECT_GT(with.min_person_gap, 0.3);
 }
 
-// Nothing in the way: 10 m free everywhere.
-class OpenClearanceForWay final : public ClearanceMap {
- public:
-  [[nodiscard]] double clearance_m(double, double) const noexcept override { return 10.0; }
-  [[nodiscard]] bool covers(double, double) const noexcept override { return true; }
-};
-
 // ---- the band on the movers' way (local_planner.mover_sweep_s) -----------------------------
 
 // A standing robot with a plan straight east along y = 0; a walker 3 m ahead comes north
@@ -366,7 +359,7 @@ std::pair<double, std::size_t> band_into_walkers_way(double sweep_s) {
     (void)lp.step(robot, {}, DiscClearance({person}), 0.0, kDt);
   }
   const Disc end = person_at(kCycles);
-  const OpenClearanceForWay open;
+  const DiscClearance open({});  // nothing in the way: 10 m free everywhere
   const std::array<TrackedObstacle, 1> walker{
       TrackedObstacle{0, {end.x, end.y}, {0.0, 0.8}, 0.25, 0.0, 0.0, true}};
   const SweptMoverClearance way(open, walker, 1.0);
