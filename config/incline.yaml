@@ -131,6 +131,11 @@ navigator:
   improve_min_gain_m: 0.5      # an improved path is taken only if this much shorter than the rest
   improve_min_gain_fraction: 0.05  # ... and this fraction of the rest shorter (the larger counts)
   improve_defer_radius_m: 0.8  # no switch while a new obstacle (a person) is this close
+  reroute_for_movers: true     # a person holding the robot back: ask for a path round behind them
+  reroute_interval_s: 1.0      # ... at most one request every this many seconds
+  reroute_horizon_s: 4.0       # their way is laid this far ahead in time ...
+  reroute_time_margin_s: 0.6   # ... where they are still there this long after the robot could be
+  reroute_max_detour_m: 1.5    # taken only if at most this much longer than the rest of the path
 
 localization:                  # AMCL, names as in ROS amcl
   min_particles: 500
@@ -200,7 +205,8 @@ local_planner:                 # Elastic Band, names as in eband_local_planner
   early_goal_turn_lag_s: 0.1     # the goal turn starts while braking once a stop, with this much
                                  # base lag, ends inside the xy tolerance (negative: off)
   mover_sweep_s: 1.0             # the band keeps out of where a tracked person walks in the next
-                                 # this many seconds (0: off; docs/config.md)
+                                 # this many seconds (0: off; docs/config.md) ...
+  mover_sweep_arrival: true      # ... from where they are when the robot could first be there
 
 keep_clear:                    # people walking into the robot or its way (core/local_planner/keep_clear.h)
   enabled: true

@@ -26,6 +26,7 @@
 #include "core/common/laser_scan.h"
 #include "core/common/pose2d.h"
 #include "core/navigator/navigator.h"
+#include "core/planning/mover_way.h"
 #include "core/safety/safety_supervisor.h"
 #include "core/service/control_protocol.h"
 #include "core/service/service_status.h"
@@ -37,6 +38,8 @@ namespace incline::core::controller {
 /// Obstacle points a replan request can carry (the 3 m x 4 m window holds 4,800 cells; a
 /// person or a chair marks a few dozen).
 inline constexpr std::size_t kMaxObstaclePoints = 1024;
+/// Tracked movers a reroute request can carry (the local planner's tracker holds 16).
+inline constexpr std::size_t kMaxRequestMovers = 16;
 /// Vertices of a global path (smoothed VSS-RRT paths have tens).
 inline constexpr std::size_t kMaxPathPoints = 1024;
 
@@ -44,6 +47,11 @@ struct PlanRequestMsg {
   navigator::PlanRequest request;
   std::uint32_t obstacle_count = 0;
   std::array<Point2D, kMaxObstaclePoints> obstacles{};
+  /// A reroute (PlanRequest::reroute): the tracked movers, moved on to the request's time,
+  /// and the robot's forward speed then; the map/plan thread lays their ways from these.
+  std::uint32_t mover_count = 0;
+  std::array<planning::MovingObstacle, kMaxRequestMovers> movers{};
+  double robot_speed_mps = 0.0;
 };
 
 struct PathMsg {

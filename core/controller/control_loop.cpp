@@ -331,6 +331,22 @@ void ControlLoop::collect_obstacles(PlanRequestMsg& msg) const noexcept {
   }
 }
 
+void ControlLoop::collect_movers(PlanRequestMsg& msg) const noexcept {
+  msg.mover_count = 0;
+  msg.robot_speed_mps = safety_out_.command.v_mps;
+  if (!msg.request.reroute || !local_) return;
+  const double now_s = static_cast<double>(now_ns_) * kNsToS;
+  for (const TrackedObstacle& m : local_->movers()) {
+    if (msg.mover_count >= kMaxRequestMovers) break;
+    // Moved on from the scan it was last seen on to now (a few tens of milliseconds).
+    const double dt_s = std::clamp(now_s - m.last_seen_s, 0.0, 0.5);
+    msg.movers[msg.mover_count++] = {
+        {m.position.x_m + m.velocity.x_m * dt_s, m.position.y_m + m.velocity.y_m * dt_s},
+        m.velocity,
+        m.radius_m};
+  }
+}
+
 void ControlLoop::stage_navigator(const rt::CycleInfo&) noexcept {
   // Commands from the control socket (a few per cycle at most).
   for (int k = 0; k < 4; ++k) {
@@ -387,6 +403,7 @@ void ControlLoop::stage_navigator(const rt::CycleInfo&) noexcept {
     } else {
       msg.obstacle_count = 0;
     }
+    collect_movers(msg);
     ++counters_.plan_requests;
     log(now_ns_, LogKind::kPlanRequest, msg.request.id, msg.request.use_local_obstacles ? 1 : 0,
         msg.obstacle_count);
@@ -484,6 +501,8 @@ void ControlLoop::stage_band(const rt::CycleInfo& c) noexcept {
     keep_state_ = k.state;
     keep_mover_id_ = k.mover_id;
     keep_path_mover_id_ = k.path_mover_id;
+    // The navigator may look for a way round the person (next cycle).
+    local_report_.mover_id = k.mover_id != 0 ? k.mover_id : k.path_mover_id;
   }
 }
 

@@ -165,6 +165,8 @@ class ControlLoop {
 
   [[nodiscard]] OdomSample odom_at(std::int64_t t_ns) const noexcept;
   void collect_obstacles(PlanRequestMsg& msg) const noexcept;
+  /// A reroute's movers (PlanRequestMsg::movers), or none. Real-time safe.
+  void collect_movers(PlanRequestMsg& msg) const noexcept;
   void log(std::int64_t t_ns, LogKind kind, double a = 0, double b = 0, double c = 0) noexcept;
   void publish_status(std::int64_t now_ns) noexcept;
   void follow(std::uint32_t path_id, const navigator::Goal& goal, double dt_s) noexcept;

@@ -291,11 +291,12 @@ Expected<NavRunResult> run_navigation(const drivers::sim::Task& task, const MapB
       char line[240];
       if (p.improve) {
         (void)std::snprintf(line, sizeof line,
-                            "    plan %u (improve): %s (%s: %.2f m against %.2f m left) in %.2f "
-                            "ms (CPU %.2f ms), %lld iterations, %u obstacle points",
-                            p.request_id, to_string(p.verdict), planning::to_string(p.status),
-                            p.length_m, p.remaining_m, p.time_ms, p.cpu_ms,
-                            static_cast<long long>(p.iterations), p.obstacle_points);
+                            "    plan %u (%s): %s (%s: %.2f m against %.2f m left) in %.2f "
+                            "ms (CPU %.2f ms), %lld iterations, %u obstacle points, %u way marks",
+                            p.request_id, p.reroute ? "reroute" : "improve", to_string(p.verdict),
+                            planning::to_string(p.status), p.length_m, p.remaining_m, p.time_ms,
+                            p.cpu_ms, static_cast<long long>(p.iterations), p.obstacle_points,
+                            p.way_points);
         opt.log(line);
         continue;
       }
@@ -404,7 +405,15 @@ Expected<NavRunResult> run_navigation(const drivers::sim::Task& task, const MapB
   std::size_t improvements = 0;
   std::size_t improvements_taken = 0;
   double improve_cpu_max_ms = 0.0;
+  std::size_t reroutes = 0;
+  std::size_t reroutes_taken = 0;
   for (const auto& p : res.plans) {
+    if (p.reroute) {
+      ++reroutes;
+      reroutes_taken += p.verdict == ImproveVerdict::kTaken ? 1 : 0;
+      improve_cpu_max_ms = std::max(improve_cpu_max_ms, p.cpu_ms);
+      continue;
+    }
     if (p.improve) {
       ++improvements;
       improvements_taken += p.verdict == ImproveVerdict::kTaken ? 1 : 0;
@@ -517,6 +526,8 @@ Expected<NavRunResult> run_navigation(const drivers::sim::Task& task, const MapB
   res.json["planning"]["improvements"] = improvements;
   res.json["planning"]["improvements_taken"] = improvements_taken;
   res.json["planning"]["improve_cpu_max_ms"] = improve_cpu_max_ms;
+  res.json["planning"]["reroutes"] = reroutes;
+  res.json["planning"]["reroutes_taken"] = reroutes_taken;
   res.json["localization"]["samples"] = n_track;
   res.json["rt"]["mode"] = opt.realtime ? "realtime" : "lockstep";
   res.json["rt"]["alloc_guard"] = rt::AllocCounter::hook_installed();

@@ -160,6 +160,7 @@ ControllerOptions controller_options(const service::Config& c, Mode mode) {
   ctl.heading_slow_deadband_rad =
       std::min(lp.heading_slow_deadband_rad, 0.5 * ctl.rotate_in_place_above_rad);
   o.local_planner.band_mover_sweep_s = lp.mover_sweep_s;
+  o.local_planner.band_mover_sweep_arrival = lp.mover_sweep_arrival;
 
   // Keeping clear of people; its footprint and limits come from the band and the controller
   // (LocalPlanner::init).

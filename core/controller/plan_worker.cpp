@@ -59,6 +59,10 @@ const char* to_string(ImproveVerdict v) noexcept {
       return "deferred";
     case ImproveVerdict::kStalePath:
       return "stale_path";
+    case ImproveVerdict::kNotBlocked:
+      return "not_blocked";
+    case ImproveVerdict::kTooLong:
+      return "too_long";
   }
   return "unknown";
 }
@@ -67,6 +71,8 @@ PlanWorker::PlanWorker(const ControllerOptions& options, const maps::OccupancyGr
                        Channels& channels, const PlanWorkerOptions& worker)
     : o_(options), w_(worker), ch_(channels), map_(options.footprint) {
   current_path_.reserve(kMaxPathPoints);
+  overlay_.reserve(kMaxObstaclePoints +
+                   kMaxRequestMovers * planning::max_mover_way_points(worker.reroute.way));
 }
 
 PlanWorkerOptions plan_worker_options(const service::Config& config) {
@@ -74,6 +80,13 @@ PlanWorkerOptions plan_worker_options(const service::Config& config) {
   w.improve.min_gain_m = config.navigator.improve_min_gain_m;
   w.improve.min_gain_fraction = config.navigator.improve_min_gain_fraction;
   w.improve.defer_radius_m = config.navigator.improve_defer_radius_m;
+  const auto& n = config.navigator;
+  w.reroute.way.horizon_s = n.reroute_horizon_s;
+  w.reroute.way.time_margin_s = n.reroute_time_margin_s;
+  w.reroute.way.robot_radius_m = config.robot.footprint_radius_m;
+  w.reroute.way.cruise_speed_mps = config.limits.max_speed_mps;
+  w.reroute.way.accel_mps2 = config.limits.max_accel_mps2;
+  w.reroute.max_detour_m = n.reroute_max_detour_m;
   return w;
 }
 
@@ -81,6 +94,7 @@ Expected<std::unique_ptr<PlanWorker>> PlanWorker::create(const ControllerOptions
                                                          const maps::OccupancyGrid& traversable,
                                                          Channels& channels,
                                                          const PlanWorkerOptions& worker) {
+  if (auto v = planning::validate(worker.reroute.way); !v) return Error{v.error()};
   std::unique_ptr<PlanWorker> w(new PlanWorker(options, traversable, channels, worker));
   const auto s = w->map_.set_map(traversable);
   if (s != planning::MapStatus::kOk) {
@@ -140,16 +154,63 @@ bool PlanWorker::snap_to_free(Point2D& p, double radius_m) const noexcept {
   return found;
 }
 
-double PlanWorker::apply_obstacles(const PlanRequestMsg& msg) {
+double PlanWorker::apply_obstacles(const PlanRequestMsg& msg, PlanRecord& rec, bool ways_only) {
   const auto t0 = std::chrono::steady_clock::now();
   if (msg.request.use_local_obstacles) {
-    map_.set_overlay(std::span<const Point2D>(msg.obstacles.data(), msg.obstacle_count));
-    overlay_set_ = msg.obstacle_count > 0;
+    std::span<const Point2D> points(msg.obstacles.data(), ways_only ? 0 : msg.obstacle_count);
+    if (msg.request.reroute && msg.mover_count > 0) {
+      // The costmap's points, then the ways' marks after them (no allocation: reserved).
+      overlay_.assign(points.begin(), points.end());
+      const std::size_t used = overlay_.size();
+      overlay_.resize(overlay_.capacity());
+      const std::size_t marks = planning::mover_way_points(
+          w_.reroute.way, {msg.request.start.x_m, msg.request.start.y_m}, msg.robot_speed_mps,
+          std::span<const planning::MovingObstacle>(
+              msg.movers.data(), std::min<std::size_t>(msg.mover_count, kMaxRequestMovers)),
+          std::span<Point2D>(overlay_).subspan(used));
+      overlay_.resize(used + marks);
+      rec.way_points = static_cast<std::uint32_t>(marks);
+      points = overlay_;
+    }
+    map_.set_overlay(points);
+    overlay_set_ = !points.empty();
   } else if (overlay_set_) {
     map_.clear_overlay();
     overlay_set_ = false;
   }
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+bool PlanWorker::current_path_blocked(const Point2D& p) const noexcept {
+  const std::size_t n = current_path_.size();
+  if (n < 2) return false;
+  std::size_t best_i = 0;
+  double best_t = 0.0;
+  double best_d2 = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i + 1 < n; ++i) {
+    const Point2D& a = current_path_[i];
+    const Point2D& b = current_path_[i + 1];
+    const double dx = b.x_m - a.x_m;
+    const double dy = b.y_m - a.y_m;
+    const double l2 = dx * dx + dy * dy;
+    const double t =
+        l2 > 0.0 ? std::clamp(((p.x_m - a.x_m) * dx + (p.y_m - a.y_m) * dy) / l2, 0.0, 1.0) : 0.0;
+    const double qx = a.x_m + t * dx - p.x_m;
+    const double qy = a.y_m + t * dy - p.y_m;
+    if (qx * qx + qy * qy < best_d2) {
+      best_d2 = qx * qx + qy * qy;
+      best_i = i;
+      best_t = t;
+    }
+  }
+  const Point2D& a = current_path_[best_i];
+  const Point2D& b = current_path_[best_i + 1];
+  Point2D from{a.x_m + best_t * (b.x_m - a.x_m), a.y_m + best_t * (b.y_m - a.y_m)};
+  for (std::size_t i = best_i + 1; i < n; ++i) {
+    if (!map_.segment_free(map_.to_grid(from), map_.to_grid(current_path_[i]))) return true;
+    from = current_path_[i];
+  }
+  return false;
 }
 
 double PlanWorker::remaining_length(const Point2D& p) const noexcept {
@@ -241,11 +302,22 @@ void PlanWorker::improve(const PlanRequestMsg& msg, Point2D start, Point2D goal,
     rec.verdict = ImproveVerdict::kStalePath;
     return;
   }
-  rec.overlay_ms = apply_obstacles(msg);
+  rec.reroute = req.reroute;
+  if (req.reroute) {
+    // Does the current path cross the ways at all? Their marks alone first (the costmap's
+    // view of the tables is not the static map's, and is no reason to switch).
+    rec.overlay_ms = apply_obstacles(msg, rec, true);
+    if (rec.way_points == 0 || !current_path_blocked(start)) {
+      rec.verdict = ImproveVerdict::kNotBlocked;
+      return;
+    }
+  }
+  rec.overlay_ms += apply_obstacles(msg, rec);
   rec.remaining_m = remaining_length(start);
   // An obstacle point on a cell the static map has free for the footprint is a new one (a
-  // person, a chair); the costmap also sees the tables and walls, which do not count.
-  if (w_.improve.defer_radius_m > 0.0) {
+  // person, a chair); the costmap also sees the tables and walls, which do not count. A
+  // reroute is asked for because of one.
+  if (w_.improve.defer_radius_m > 0.0 && !req.reroute) {
     const double r2 = w_.improve.defer_radius_m * w_.improve.defer_radius_m;
     const auto& g = map_.geometry();
     for (std::uint32_t i = 0; i < msg.obstacle_count; ++i) {
@@ -286,7 +358,12 @@ void PlanWorker::improve(const PlanRequestMsg& msg, Point2D start, Point2D goal,
       (rec.start_snapped ? std::hypot(start.x_m - lead.x_m, start.y_m - lead.y_m) : 0.0);
   const double gain =
       std::max(w_.improve.min_gain_m, w_.improve.min_gain_fraction * rec.remaining_m);
-  if (!(length <= rec.remaining_m - gain)) {
+  if (req.reroute && !(length <= rec.remaining_m + w_.reroute.max_detour_m)) {
+    rec.verdict = ImproveVerdict::kTooLong;
+    rec.length_m = length;
+    return;
+  }
+  if (!req.reroute && !(length <= rec.remaining_m - gain)) {
     rec.verdict = ImproveVerdict::kNotShorter;
     rec.length_m = length;
     return;
@@ -320,7 +397,7 @@ void PlanWorker::answer(const PlanRequestMsg& msg) {
     records_.push_back(std::move(rec));
     return;
   }
-  const double overlay_ms = apply_obstacles(msg);
+  const double overlay_ms = apply_obstacles(msg, rec);
   snap_ends(req, start, goal, rec);
   planning::GlobalPlanner& planner = replanner();
   // A replan goes through replan() (the overlay is laid already): to the same goal it may add
@@ -328,6 +405,7 @@ void PlanWorker::answer(const PlanRequestMsg& msg) {
   planning::PlanStatus s = req.use_local_obstacles
                                ? planner.replan(map_, start, goal, seed, o_.termination)
                                : planner.solve(map_, start, goal, seed, o_.termination);
+
   const auto t1 = std::chrono::steady_clock::now();
   rec.status = s;
   rec.time_ms = std::chrono::duration<double, std::milli>(t1 - t0).count();

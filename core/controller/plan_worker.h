@@ -21,6 +21,13 @@
 // is taken the two swap roles. It yields to any other request: none may be queued when it
 // starts, and the control thread's Channels::plan_preempt cancels it mid-search.
 //
+// Rerouting round a person (PlanRequest::reroute, sent while a tracked mover holds the robot
+// back): the same fresh search, with the movers' ways laid over the obstacles where the robot
+// would meet them (core/planning/mover_way.h). Its path is handed over when the current path
+// crosses those ways and the new one is at most RerouteOptions::max_detour_m longer than the
+// rest of it (a long way round is slower than waiting for the person to pass); it is not
+// deferred for the person close by (that is why it was asked for).
+//
 // Not real-time safe as a whole (it records statistics in growing vectors), though the planner
 // itself does not allocate per query.
 
@@ -32,6 +39,7 @@
 #include "core/controller/options.h"
 #include "core/planning/footprint_map.h"
 #include "core/planning/global_planner.h"
+#include "core/planning/mover_way.h"
 #include "maps/grid/occupancy_grid.h"
 
 namespace incline::core::controller {
@@ -45,6 +53,8 @@ enum class ImproveVerdict : std::uint8_t {
   kPreempted,   ///< another request was queued, or came in during the search
   kDeferred,    ///< a new obstacle is within defer_radius_m of the robot: not now
   kStalePath,   ///< the request named a path this worker did not hand out last
+  kNotBlocked,  ///< a reroute: the current path keeps out of the movers' ways, it stays
+  kTooLong,     ///< a reroute: found, but longer than the rest by more than max_detour_m
 };
 [[nodiscard]] const char* to_string(ImproveVerdict v) noexcept;
 
@@ -67,6 +77,8 @@ struct PlanRecord {
   double length_m = 0.0;
   double raw_length_m = 0.0;
   std::uint32_t obstacle_points = 0;
+  bool reroute = false;          ///< an improvement asked for round a mover
+  std::uint32_t way_points = 0;  ///< the movers' way marks laid with the obstacles
   bool start_snapped = false;
   bool goal_snapped = false;  ///< planned to a free cell near the goal (goal_snap_fraction)
   std::vector<Point2D> path;
@@ -85,13 +97,21 @@ struct ImproveOptions {
   double defer_radius_m = 0.8;
 };
 
+struct RerouteOptions {
+  planning::MoverWayOptions way{};
+  /// A reroute is taken only when at most this much longer than what is left of the path.
+  double max_detour_m = 1.5;
+};
+
 struct PlanWorkerOptions {
   std::size_t max_tree_records = 16;
   ImproveOptions improve{};
+  RerouteOptions reroute{};
 };
 
 /// The worker's options from the configuration (navigator.improve_min_gain_m,
-/// improve_min_gain_fraction, improve_defer_radius_m). Not real-time safe.
+/// improve_min_gain_fraction, improve_defer_radius_m, reroute_*; the way's robot from
+/// robot.footprint_radius_m and limits.max_speed_mps / max_accel_mps2). Not real-time safe.
 [[nodiscard]] PlanWorkerOptions plan_worker_options(const service::Config& config);
 
 class PlanWorker {
@@ -119,8 +139,12 @@ class PlanWorker {
   /// An improvement request: fills `rec`, publishes a path when one is taken.
   void improve(const PlanRequestMsg& msg, Point2D start, Point2D goal, std::uint64_t seed,
                PlanRecord& rec, navigator::PlanResult& result);
-  /// Lays the request's obstacles (replans, improvements) or clears them (first plans).
-  double apply_obstacles(const PlanRequestMsg& msg);
+  /// Lays the request's obstacles (replans, improvements) or clears them (first plans); a
+  /// reroute's with its movers' ways (counted in rec.way_points) — or only those.
+  double apply_obstacles(const PlanRequestMsg& msg, PlanRecord& rec, bool ways_only = false);
+  /// Whether the current path, from the point on it nearest to `p` on, touches a blocked
+  /// cell of the map as it is now (the overlay laid).
+  [[nodiscard]] bool current_path_blocked(const Point2D& p) const noexcept;
   /// The current path's length from the point on it nearest to `p` (plus the way there).
   [[nodiscard]] double remaining_length(const Point2D& p) const noexcept;
   /// Publishes `path` (after `lead` when given) in the path mailbox; returns its id.
@@ -149,6 +173,7 @@ class PlanWorker {
   std::vector<Point2D> current_path_;  // the last path handed out (kMaxPathPoints reserved)
   std::uint32_t current_path_id_ = 0;
   std::unique_ptr<PlanRequestMsg> msg_;
+  std::vector<Point2D> overlay_;  // a reroute's obstacles and way marks (capacity reserved)
   bool overlay_set_ = false;
   std::uint32_t next_path_id_ = 1;
   std::uint64_t results_dropped_ = 0;

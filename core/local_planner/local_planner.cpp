@@ -109,9 +109,14 @@ LocalPlannerOutput LocalPlanner::step(const Pose2D& robot, const VelocityCommand
   const double roll_m = current.linear_mps * current.linear_mps / (2.0 * o_.control.max_decel_mps2);
   const bool hold = in_goal_region(robot) &&
                     roll_m <= o_.band.min_bubble_radius_m - o_.band.min_turn_in_place_radius_m;
-  const SweptMoverClearance swept(clearance,
-                                  std::span<const TrackedObstacle>(movers_.data(), mover_count_),
-                                  o_.band_mover_sweep_s);
+  const RobotArrival arrival{{robot.x_m, robot.y_m},
+                             current.linear_mps,
+                             o_.control.max_speed_mps,
+                             o_.control.max_accel_mps2,
+                             o_.keep_clear.mover_time_margin_s};
+  const SweptMoverClearance swept(
+      clearance, std::span<const TrackedObstacle>(movers_.data(), mover_count_),
+      o_.band_mover_sweep_s, o_.band_mover_sweep_arrival ? &arrival : nullptr);
   // Off, the movers are only where the costmap marks them (no disc of their own added).
   const bool sweep = o_.band_mover_sweep_s > 0.0 && mover_count_ > 0;
   const ClearanceMap& band_clearance = sweep ? static_cast<const ClearanceMap&>(swept) : clearance;

@@ -42,6 +42,10 @@ struct LocalPlannerOptions {
   /// (mover_clearance.h): it does not bend into a crossing person's way. 0: the band sees the
   /// movers only as the costmap does, where they are.
   double band_mover_sweep_s = 1.0;
+  /// ... only from where the mover is keep_clear.mover_time_margin_s before the robot could
+  /// first reach each point (mover_clearance.h): not where the person has walked past by then,
+  /// which is where a path round behind them crosses. false: the whole way everywhere.
+  bool band_mover_sweep_arrival = true;
 };
 
 enum class LocalPlannerStatus {
@@ -110,6 +114,9 @@ class LocalPlanner {
   [[nodiscard]] const ObstacleTracker& tracker() const noexcept { return tracker_; }
   /// The moving tracks keep_clear() watches (as of the last scan). Real-time safe.
   [[nodiscard]] std::size_t mover_count() const noexcept { return mover_count_; }
+  [[nodiscard]] std::span<const TrackedObstacle> movers() const noexcept {
+    return {movers_.data(), mover_count_};
+  }
 
   [[nodiscard]] const ElasticBand& band() const noexcept { return band_; }
   [[nodiscard]] const LocalPlannerOptions& options() const noexcept { return o_; }

@@ -52,6 +52,7 @@ const char* check_options(const NavigatorOptions& o) noexcept {
   if (!pos(o.fault_timeout_s)) return "fault_timeout_s must be > 0";
   if (o.improve_max_attempts < 0) return "improve_max_attempts must be >= 0";
   if (!pos(o.improve_interval_s)) return "improve_interval_s must be > 0";
+  if (!pos(o.reroute_interval_s)) return "reroute_interval_s must be > 0";
   return nullptr;
 }
 
@@ -115,6 +116,9 @@ void Navigator::reset_goal_counters() noexcept {
   status_.recoveries = 0;
   status_.improve_requests = 0;
   status_.improvements = 0;
+  status_.reroute_requests = 0;
+  status_.reroutes = 0;
+  reroute_at_ns_ = 0;
   status_.path_id = 0;
   outstanding_id_ = 0;
   plan_attempts_ = 0;
@@ -432,15 +436,23 @@ void Navigator::arm_improvement(bool on, std::int64_t now_ns) noexcept {
   improve_at_ns_ = now_ns + to_ns(options_.improve_interval_s);
 }
 
-void Navigator::request_improvement(const NavigatorInput& in, NavigatorOutput& out) noexcept {
+void Navigator::request_improvement(const NavigatorInput& in, NavigatorOutput& out,
+                                    bool reroute) noexcept {
   // Not an outstanding request: it does not count towards the replan interval, and a replan
   // needed meanwhile is sent at once (the improvement's answer is then stale).
   out.has_plan_request = true;
   out.plan_request = next_request(true, in);
   out.plan_request.improve = true;
+  out.plan_request.reroute = reroute;
   out.plan_request.current_path_id = status_.path_id;
   improve_id_ = out.plan_request.id;
   improve_since_ns_ = in.now_ns;
+  improve_is_reroute_ = reroute;
+  if (reroute) {
+    reroute_at_ns_ = in.now_ns + to_ns(options_.reroute_interval_s);
+    ++status_.reroute_requests;
+    return;
+  }
   ++improve_attempts_;
   improve_at_ns_ = in.now_ns + to_ns(options_.improve_interval_s);
   ++status_.improve_requests;
@@ -461,7 +473,11 @@ void Navigator::step_following(const NavigatorInput& in, NavigatorOutput& out) n
       // improvements for this replan (one switch: the sides cannot alternate).
       status_.path_id = in.plan_result.path_id;
       out.path_id = status_.path_id;
-      ++status_.improvements;
+      if (improve_is_reroute_) {
+        ++status_.reroutes;
+      } else {
+        ++status_.improvements;
+      }
       improve_armed_ = false;
       return;
     }
@@ -495,6 +511,12 @@ void Navigator::step_following(const NavigatorInput& in, NavigatorOutput& out) n
   }
   if (in.path_invalidated) {
     enter_replanning(Reason::kPathOffMap, in, out);
+    return;
+  }
+  // A person holds the robot back: a way round them first (it takes the improvement's slot).
+  if (options_.reroute_for_movers && improve_id_ == 0 && ls == LocalStatus::kFollowing && current &&
+      in.local.mover_id != 0 && in.now_ns >= reroute_at_ns_) {
+    request_improvement(in, out, true);
     return;
   }
   if (improve_armed_ && improve_id_ == 0 && ls == LocalStatus::kFollowing &&

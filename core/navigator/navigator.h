@@ -24,6 +24,12 @@
 // to it without stopping, and asks no more until the next replan (hysteresis: one switch per
 // replan, so no oscillation between the sides of an obstacle). An improvement never holds up a
 // replan: it is dropped when one is needed, and the worker yields to any queued request.
+// Rerouting: while the keep-clear filter holds the robot back for a tracked mover (a person
+// crossing its way), the navigator sends the same kind of request marked `reroute`, at most
+// one per reroute_interval_s; the map/plan thread then lays the person's way where the robot
+// would meet them and answers with a path round it (behind them) when the current path crosses
+// it. The robot switches to it without stopping, as to an improvement; without an answer it
+// keeps yielding, as before.
 // The per-goal time limit and a safety stop held too long fail any active state.
 
 #include <cstddef>
@@ -90,6 +96,11 @@ struct PlanRequest {
   /// kOk and path_id 0 (keep the current path). Carries the local obstacles too.
   bool improve = false;
   std::uint32_t current_path_id = 0;
+  /// An improve request sent because a tracked mover is in the way (LocalReport::mover_id):
+  /// the map/plan thread also lays the movers' ways (core/planning/mover_way.h) and answers
+  /// with a path that keeps out of them when the current one crosses them, not only when it
+  /// is shorter (PlanWorkerOptions::reroute).
+  bool reroute = false;
 };
 
 /// The planner's answer. The path itself travels through the path mailbox; `path_id` names it.
@@ -114,6 +125,9 @@ struct LocalReport {
   /// The path the report refers to; 0 = unknown (taken as the current path). A report about an
   /// older path (e.g. the cycle after a replan) is ignored.
   std::uint32_t path_id = 0;
+  /// A tracked mover (a person walking) the keep-clear filter holds the robot back for this
+  /// cycle, in conflict on the path ahead or by the line it walks (0: none).
+  std::uint32_t mover_id = 0;
 };
 
 enum class LocalizationHealth : std::uint8_t { kOk, kLost };
@@ -212,6 +226,12 @@ struct NavigatorOptions {
   int improve_max_attempts = 5;     ///< improve requests per replanned path
   double improve_interval_s = 1.0;  ///< from the replan's path to the first, and between
 
+  // Rerouting round a person (see the top of this file): while a tracked mover holds the robot
+  // back, ask for a path that keeps out of the mover's way, at most one request per
+  // reroute_interval_s, without stopping. Off: the robot waits for the person to pass.
+  bool reroute_for_movers = true;
+  double reroute_interval_s = 1.0;
+
   double fault_timeout_s = 10.0;  ///< a safety stop held this long fails the goal
 };
 
@@ -236,6 +256,8 @@ struct NavigatorStatus {
   std::uint32_t stale_results = 0;     ///< plan results ignored (no longer awaited)
   std::uint32_t improve_requests = 0;  ///< improve requests for the active goal
   std::uint32_t improvements = 0;      ///< ... answered with a shorter path, which was taken
+  std::uint32_t reroute_requests = 0;  ///< reroute requests (round a mover) for the active goal
+  std::uint32_t reroutes = 0;          ///< ... answered with a path, which was taken
 };
 
 class Navigator {
@@ -281,7 +303,8 @@ class Navigator {
   void enter_replanning(Reason r, const NavigatorInput& in, NavigatorOutput& out) noexcept;
   /// Arms (after a replan's path) or disarms (anything else) the improvement requests.
   void arm_improvement(bool on, std::int64_t now_ns) noexcept;
-  void request_improvement(const NavigatorInput& in, NavigatorOutput& out) noexcept;
+  void request_improvement(const NavigatorInput& in, NavigatorOutput& out,
+                           bool reroute = false) noexcept;
 
   NavigatorOptions options_;
   std::unique_ptr<Goal[]> queue_;
@@ -314,6 +337,8 @@ class Navigator {
   std::int64_t improve_at_ns_ = 0;  // next improve request not before this
   std::uint32_t improve_id_ = 0;    // 0: no improve request awaited
   std::int64_t improve_since_ns_ = 0;
+  bool improve_is_reroute_ = false;  // the awaited improve request is a reroute
+  std::int64_t reroute_at_ns_ = 0;   // next reroute request not before this
 };
 
 /// Names for logs, the control socket and reports ("following", "no_path"). Real-time safe.

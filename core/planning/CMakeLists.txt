@@ -3,7 +3,7 @@
 incline_library(NAME incline_core_planning
                 SOURCES footprint_map.cpp nearest_index.cpp path_smoother.cpp global_planner.cpp
                         grid_search.cpp movingai_map.cpp length_bound.cpp
-                        crossing_bound.cpp route_time.cpp
+                        crossing_bound.cpp route_time.cpp mover_way.cpp
                 LIBS incline_core_common incline_maps_grid incline_maps_distance)
 incline_app_link(incline_core_planning)
 
@@ -13,6 +13,9 @@ incline_test(NAME core_planning_test
              LIBS incline_core_planning incline_drivers_sim)
 incline_test(NAME core_planning_route_time_test
              SOURCES ${PROJECT_SOURCE_DIR}/tests/core/planning_route_time_test.cpp
+             LIBS incline_core_planning)
+incline_test(NAME core_planning_mover_way_test
+             SOURCES ${PROJECT_SOURCE_DIR}/tests/core/planning_mover_way_test.cpp
              LIBS incline_core_planning)
 incline_test(NAME core_planning_alloc_test
              SOURCES ${PROJECT_SOURCE_DIR}/tests/core/planning_alloc_test.cpp

@@ -483,6 +483,11 @@ void read_all(Ctx& ctx, const YAML::Node& root, Config& c) {
     s.number("improve_min_gain_m", n.improve_min_gain_m, nonneg(100.0));
     s.number("improve_min_gain_fraction", n.improve_min_gain_fraction, {0.0, 1.0, false, true});
     s.number("improve_defer_radius_m", n.improve_defer_radius_m, nonneg(10.0));
+    s.flag("reroute_for_movers", n.reroute_for_movers);
+    s.number("reroute_interval_s", n.reroute_interval_s, positive(600.0));
+    s.number("reroute_horizon_s", n.reroute_horizon_s, positive(30.0));
+    s.number("reroute_time_margin_s", n.reroute_time_margin_s, nonneg(10.0));
+    s.number("reroute_max_detour_m", n.reroute_max_detour_m, nonneg(100.0));
     s.finish();
   }
   {
@@ -554,6 +559,7 @@ void read_all(Ctx& ctx, const YAML::Node& root, Config& c) {
     s.number("early_goal_turn_lag_s", e.early_goal_turn_lag_s, closed(-1.0, 1.0));
     s.number("heading_slow_deadband_rad", e.heading_slow_deadband_rad, nonneg(std::numbers::pi));
     s.number("mover_sweep_s", e.mover_sweep_s, nonneg(5.0));
+    s.flag("mover_sweep_arrival", e.mover_sweep_arrival);
     s.finish();
   }
   {
@@ -806,6 +812,8 @@ navigator::NavigatorOptions navigator_options(const Config& c) {
   o.relocalized_yaw_rad = n.relocalized_yaw_rad;
   o.improve_max_attempts = n.improve_max_attempts;
   o.improve_interval_s = n.improve_interval_s;
+  o.reroute_for_movers = n.reroute_for_movers;
+  o.reroute_interval_s = n.reroute_interval_s;
   return o;
 }
 

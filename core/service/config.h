@@ -202,6 +202,11 @@ struct NavigatorConfig {
   double improve_min_gain_m = 0.5;          ///< an improved path is taken only this much shorter
   double improve_min_gain_fraction = 0.05;  ///< ... and this fraction of what is left shorter
   double improve_defer_radius_m = 0.8;      ///< no switch with a new obstacle this close
+  bool reroute_for_movers = true;           ///< a path round a person holding the robot back
+  double reroute_interval_s = 1.0;          ///< ... asked for at most this often
+  double reroute_horizon_s = 4.0;           ///< the person's way is laid this far ahead in time
+  double reroute_time_margin_s = 0.6;  ///< ... where they are still there this close to the robot
+  double reroute_max_detour_m = 1.5;   ///< taken only if at most this much longer than the rest
   friend bool operator==(const NavigatorConfig&, const NavigatorConfig&) = default;
 };
 
@@ -271,6 +276,7 @@ struct LocalPlannerConfig {
   double early_goal_turn_lag_s = 0.1;
   double heading_slow_deadband_rad = 0.0;
   double mover_sweep_s = 1.0;
+  bool mover_sweep_arrival = true;  ///< ... from the robot's earliest arrival at each point on
   friend bool operator==(const LocalPlannerConfig&, const LocalPlannerConfig&) = default;
 };
 

@@ -384,5 +384,104 @@ TEST_F(PlanWorkerTest, BadImproveOptionsAreRejected) {
   }
 }
 
+// ---- rerouting round a walker (PlanRequest::reroute) ------------------------------------------
+
+class RerouteTest : public PlanWorkerTest {
+ protected:
+  /// The first plan: the short way, north of the block (about 8.1 m). Its path id.
+  std::uint32_t planned_north() {
+    push(1, kStart, {}, false);
+    EXPECT_EQ(worker->run_pending(), 1);
+    const auto r = result();
+    EXPECT_EQ(r.status, navigator::PlanStatus::kOk);
+    EXPECT_LT(worker->records().back().length_m, 9.0);
+    return r.path_id;
+  }
+  /// A reroute of path `current` with these movers (the robot at kStart, at `speed_mps`).
+  void push_reroute(std::uint32_t id, std::uint32_t current,
+                    const std::vector<planning::MovingObstacle>& movers, double speed_mps = 0.8) {
+    auto msg = std::make_unique<PlanRequestMsg>();
+    msg->request.id = id;
+    msg->request.start = kStart;
+    msg->request.goal = kGoal;
+    msg->request.goal_tolerance_xy_m = 0.15;
+    msg->request.use_local_obstacles = true;
+    msg->request.improve = true;
+    msg->request.reroute = true;
+    msg->request.current_path_id = current;
+    msg->mover_count = static_cast<std::uint32_t>(movers.size());
+    for (std::size_t i = 0; i < movers.size(); ++i) msg->movers[i] = movers[i];
+    msg->robot_speed_mps = speed_mps;
+    ASSERT_TRUE(ch->plan_requests.try_push(std::move(*msg)));
+  }
+};
+
+// A walker in the north gap coming west towards the robot at 0.8 m/s: within the horizon the
+// gap is its way, so the path round the south is the way round it — taken when the detour
+// (about 3.7 m) is within max_detour_m, kept out of otherwise.
+TEST_F(RerouteTest, TheWayRoundAWalkerIsTakenWithinTheDetourOnly) {
+  const std::vector<planning::MovingObstacle> walker{{{6.5, 5.2}, {-0.8, 0.0}, 0.25}};
+  for (const double detour : {3.0, 5.0}) {
+    PlanWorkerOptions w;
+    w.reroute.max_detour_m = detour;
+    make(w);
+    const std::uint32_t north = planned_north();
+    push_reroute(2, north, walker);
+    ASSERT_EQ(worker->run_pending(), 1);
+    const auto r = result();
+    const PlanRecord& rec = worker->records().back();
+    EXPECT_TRUE(rec.reroute) << detour;
+    EXPECT_TRUE(rec.improve) << detour;
+    EXPECT_FALSE(rec.replan) << detour;
+    EXPECT_GT(rec.way_points, 20u) << detour;
+    EXPECT_EQ(rec.status, planning::PlanStatus::kOk) << detour;
+    EXPECT_GT(rec.length_m - rec.remaining_m, 3.0) << detour;
+    EXPECT_LT(rec.length_m - rec.remaining_m, 5.0) << detour;
+    if (detour < 4.0) {
+      EXPECT_EQ(rec.verdict, ImproveVerdict::kTooLong);
+      EXPECT_EQ(r.path_id, 0u);  // keep the north way: the robot waits for the walker
+    } else {
+      EXPECT_EQ(rec.verdict, ImproveVerdict::kTaken);
+      ASSERT_NE(r.path_id, 0u);
+      ASSERT_TRUE(ch->path.fetch());
+      const PathMsg& p = ch->path.read_buffer();
+      double lowest = 10.0;
+      for (std::uint32_t i = 0; i < p.count; ++i) lowest = std::min(lowest, p.points[i].y_m);
+      EXPECT_LT(lowest, 1.0);  // round the south
+    }
+  }
+}
+
+// A walker whose way the path does not cross (south of the robot, walking away south), one
+// too far to meet (its way is marked nowhere), and a request without movers: the current path
+// stays, without a search.
+TEST_F(RerouteTest, APathClearOfTheWaysStays) {
+  make();
+  const std::uint32_t north = planned_north();
+  push_reroute(2, north, {{{1.0, 2.6}, {0.0, -0.8}, 0.25}});
+  ASSERT_EQ(worker->run_pending(), 1);
+  EXPECT_EQ(result().path_id, 0u);
+  EXPECT_EQ(worker->records().back().verdict, ImproveVerdict::kNotBlocked);
+  EXPECT_GT(worker->records().back().way_points, 0u);
+  EXPECT_EQ(worker->records().back().iterations, 0);
+  for (const auto& movers : {std::vector<planning::MovingObstacle>{{{7.0, 0.6}, {0.8, 0.0}, 0.25}},
+                             std::vector<planning::MovingObstacle>{}}) {
+    push_reroute(3, north, movers);
+    ASSERT_EQ(worker->run_pending(), 1);
+    EXPECT_EQ(result().path_id, 0u);
+    EXPECT_EQ(worker->records().back().verdict, ImproveVerdict::kNotBlocked);
+    EXPECT_EQ(worker->records().back().way_points, 0u);
+  }
+}
+
+TEST_F(RerouteTest, BadWayOptionsAreRejected) {
+  PlanWorkerOptions w;
+  w.reroute.way.horizon_s = 0.0;
+  ch = std::make_unique<Channels>(ChannelOptions{});
+  const auto r = PlanWorker::create(opt, grid, *ch, w);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("horizon_s"), std::string::npos) << r.error();
+}
+
 }  // namespace
 }  // namespace incline::core::controller

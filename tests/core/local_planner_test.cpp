@@ -1307,6 +1307,38 @@ TEST(SweptMoverClearance, TheBandKeepsOutOfACrossingPersonsNextSecond) {
   EXPECT_GE(into_way(swept), 0.0);
 }
 
+// With the robot's arrival, a point sees the way only from where the walker is margin_s before
+// the robot could first be there: near the robot the whole way, farther off its later part, and
+// nothing once that is past the horizon (the band may cross behind the walker there).
+TEST(SweptMoverClearance, WithTheArrivalEachPointSeesTheWayFromTheRobotsArrivalOn) {
+  const OpenClearance open(10.0);
+  const std::array<TrackedObstacle, 1> m{walker({0.0, 0.0}, {1.0, 0.0})};  // (0,0) → (1,0)
+  // The robot 1 m behind the walker's start, standing; 1 m/s top, 0.5 m/s², 0.2 s margin.
+  const RobotArrival a{{-1.0, 0.0}, 0.0, 1.0, 0.5, 0.2};
+  const SweptMoverClearance c(open, m, 1.0, &a);
+  // (−0.8, 0.5): 0.54 m from the robot, reached at 1.47 s: past the horizon plus the margin.
+  EXPECT_NEAR(c.clearance_m(-0.8, 0.5), 10.0, 1e-12);
+  // (−1.0, 0.3): 0.3 m away, reached at 1.10 s: the way from 0.90 s on, (0.90, 0) to (1, 0).
+  const double from = earliest_arrival_s(0.3, 0.0, 1.0, 0.5) - 0.2;
+  ASSERT_GT(from, 0.0);
+  ASSERT_LT(from, 1.0);
+  EXPECT_NEAR(c.clearance_m(-1.0, 0.3), std::hypot(-1.0 - from, 0.3) - 0.25, 1e-12);
+  // Both sides of the horizon: the point whose arrival less the margin is just within 1 s
+  // still sees the way's end; just beyond it, nothing.
+  const auto at = [](double t) {  // the distance reached from rest in t seconds (t < 2 s)
+    return 0.25 * t * t;
+  };
+  EXPECT_LT(c.clearance_m(-1.0, at(1.2 - 1e-6)), 10.0);
+  EXPECT_NEAR(c.clearance_m(-1.0, at(1.2 + 1e-6)), 10.0, 1e-12);
+  // At the robot (arrival 0) the whole way, as without the arrival.
+  const SweptMoverClearance whole(open, m, 1.0);
+  EXPECT_NEAR(c.clearance_m(-1.0, 0.0), whole.clearance_m(-1.0, 0.0), 1e-12);
+  // A rolling robot arrives sooner: (−1.0, 0.3) then sees more of the way.
+  const RobotArrival rolling{{-1.0, 0.0}, 0.8, 1.0, 0.5, 0.2};
+  EXPECT_LT(SweptMoverClearance(open, m, 1.0, &rolling).clearance_m(-0.8, 0.5),
+            c.clearance_m(-0.8, 0.5));
+}
+
 // ---- Goal turn on a tight goal --------------------------------------------------------------
 // The goal lies next to a wall (the wall at y = 0, the goal's bubble a few centimetres): the
 // localization's jitter takes the robot's own bubble below min_bubble_radius_m while it turns

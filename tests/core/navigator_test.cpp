@@ -1057,6 +1057,75 @@ TEST_F(NavImproveTest, OffWithZeroAttemptsAndOptionsChecked) {
   EXPECT_EQ(check_options(NavigatorOptions{}), nullptr);
 }
 
+// ---- rerouting round a person (reroute_for_movers) -------------------------------------------
+
+TEST_F(NavImproveTest, AMoverHoldingTheRobotBackAsksForARerouteAtMostOncePerInterval) {
+  opt.reroute_interval_s = 1.0;
+  make();
+  start_following(7);
+  NavigatorOutput o;
+  // No mover: nothing asked (no replan yet, so no improvement either).
+  EXPECT_FALSE(step_until_request(3'000 * kMs, o));
+  in.local = {LocalStatus::kFollowing, 7, 21};
+  in.localization.pose = {2.0, 1.1, 0.05};
+  o = step();
+  ASSERT_TRUE(o.has_plan_request);
+  EXPECT_TRUE(o.plan_request.improve);
+  EXPECT_TRUE(o.plan_request.reroute);
+  EXPECT_TRUE(o.plan_request.use_local_obstacles);
+  EXPECT_EQ(o.plan_request.current_path_id, 7u);
+  EXPECT_EQ(o.plan_request.start, in.localization.pose);
+  // The robot follows on meanwhile.
+  EXPECT_EQ(o.command, LocalCommand::kFollow);
+  EXPECT_EQ(o.path_id, 7u);
+  EXPECT_EQ(nav->status().reroute_requests, 1u);
+  // Kept (answered with path 0): the next one only an interval after the first.
+  const std::int64_t first = now;
+  answer(PlanStatus::kOk, 0);
+  o = step();
+  EXPECT_EQ(o.path_id, 7u);
+  ASSERT_TRUE(step_until_request(2'000 * kMs, o));
+  EXPECT_TRUE(o.plan_request.reroute);
+  EXPECT_GE(now - first, 1'000 * kMs);
+  EXPECT_LT(now - first, 1'000 * kMs + kCycle);
+  // Taken: the new path without stopping, counted as a reroute, not an improvement.
+  answer(PlanStatus::kOk, 9);
+  o = step();
+  EXPECT_EQ(nav->state(), MissionState::kFollowing);
+  EXPECT_EQ(o.command, LocalCommand::kFollow);
+  EXPECT_EQ(o.path_id, 9u);
+  EXPECT_EQ(nav->status().reroutes, 1u);
+  EXPECT_EQ(nav->status().improvements, 0u);
+  EXPECT_EQ(nav->status().improve_requests, 0u);
+  // The mover gone: no more requests.
+  in.local = {LocalStatus::kFollowing, 9, 0};
+  EXPECT_FALSE(step_until_request(5'000 * kMs, o));
+}
+
+TEST_F(NavImproveTest, NoRerouteForAnOlderPathsReportWhileBlockedOrWhenOff) {
+  start_following(7);
+  NavigatorOutput o;
+  // A report about another path: not this one's mover.
+  in.local = {LocalStatus::kFollowing, 6, 21};
+  EXPECT_FALSE(step_until_request(500 * kMs, o));
+  // Blocked (a replan goes out instead, not a reroute).
+  in.local = {LocalStatus::kBlocked, 7, 21};
+  o = step();
+  ASSERT_TRUE(o.has_plan_request);
+  EXPECT_FALSE(o.plan_request.improve);
+  EXPECT_FALSE(o.plan_request.reroute);
+  // Off.
+  opt.reroute_for_movers = false;
+  make();
+  start_following(7);
+  in.local = {LocalStatus::kFollowing, 7, 21};
+  EXPECT_FALSE(step_until_request(3'000 * kMs, o));
+  EXPECT_EQ(nav->status().reroute_requests, 0u);
+  NavigatorOptions bad;
+  bad.reroute_interval_s = 0.0;
+  EXPECT_NE(check_options(bad), nullptr);
+}
+
 TEST_F(NavImproveTest, AnUnansweredImprovementLetsTheNextAttemptGo) {
   opt.plan_result_timeout_s = 0.3;
   make();

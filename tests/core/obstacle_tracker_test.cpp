@@ -337,9 +337,11 @@ TEST(KeepClearMovers, AWalkerBehindNearerTableLegsIsSeenEarly) {
 // steps on the clearance of where the walker is (as the costmap would). Returns how deep the
 // band's footprint reaches into the walker's next second at the end (< 0: into it) and the
 // movers tracked. On, the footprint ends 0.06 m outside the way; off, 0.32 m inside it.
-std::pair<double, std::size_t> band_into_walkers_way(double sweep_s) {
+// `arrival`: the sweep from the robot's earliest arrival on (local_planner.mover_sweep_arrival).
+std::pair<double, std::size_t> band_into_walkers_way(double sweep_s, bool arrival = false) {
   LocalPlannerOptions o;
   o.band_mover_sweep_s = sweep_s;
+  o.band_mover_sweep_arrival = arrival;
   LocalPlanner lp;
   EXPECT_TRUE(lp.init(o).ok());
   const Pose2D robot{0.0, 0.0, 0.0};
@@ -378,6 +380,12 @@ TEST(LocalPlannerMoverSweep, TheBandKeepsOutOfATrackedWalkersWayOnlyWithTheSweep
   EXPECT_EQ(movers_off, 1U);
   EXPECT_GE(on, 0.0);
   EXPECT_LT(off, 0.0);  // bent away from where the walker is: into where they walk next
+  // With the arrival the standing robot, about 3 m from the walker's way, could be there only in
+  // about 3.7 s (from rest at 0.5 m/s² up to 1 m/s): the walker's next second is long past, so
+  // the band bends as without the sweep (the stretch where a path behind them would cross).
+  const auto [arrival, movers_arrival] = band_into_walkers_way(1.0, true);
+  EXPECT_EQ(movers_arrival, 1U);
+  EXPECT_NEAR(arrival, off, 1e-9);
 }
 
 }  // namespace
