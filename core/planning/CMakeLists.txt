@@ -32,6 +32,8 @@ if(ompl_FOUND OR OMPL_FOUND)
     set(_planning_have_ompl ON)
   endif()
 endif()
+incline_bench(NAME mover_way_bench SOURCES ${PROJECT_SOURCE_DIR}/tests/bench/mover_way_bench.cpp
+              LIBS incline_core_planning)
 incline_bench(NAME planning_bench SOURCES ${PROJECT_SOURCE_DIR}/tests/bench/planning_bench.cpp
               LIBS incline_core_planning incline_drivers_sim)
 if(TARGET planning_bench AND _planning_have_ompl)

@@ -80,6 +80,30 @@ BENCHMARK(BM_BandUpdateSwept)
     ->Arg(ObstacleTracker::kMaxTracks)
     ->Unit(benchmark::kMicrosecond);
 
+// The same with the robot's arrival (local_planner.mover_sweep_arrival): the robot at the band's
+// start rolling at 0.8 m/s; every clearance query adds an arrival time.
+void BM_BandUpdateSweptArrival(benchmark::State& state) {
+  Scene s(false);
+  const CostmapClearance base(s.costmap);
+  std::array<TrackedObstacle, ObstacleTracker::kMaxTracks> movers{};
+  const auto n = static_cast<std::size_t>(state.range(0));
+  for (std::size_t i = 0; i < n; ++i) {
+    movers[i].position = {4.0 + 0.6 * static_cast<double>(i), 3.7};
+    movers[i].velocity = {0.8, 0.0};
+    movers[i].radius_m = 0.25;
+    movers[i].moving = true;
+  }
+  const RobotArrival arrival{{3.5, 5.0}, 0.8, 1.0, 0.5, 0.6};
+  time_band_update(
+      state, s,
+      SweptMoverClearance(base, std::span<const TrackedObstacle>(movers.data(), n), 1.0, &arrival));
+}
+BENCHMARK(BM_BandUpdateSweptArrival)
+    ->ArgName("movers")
+    ->Arg(1)
+    ->Arg(ObstacleTracker::kMaxTracks)
+    ->Unit(benchmark::kMicrosecond);
+
 void BM_LocalPlannerStep(benchmark::State& state) {
   Scene s(state.range(0) != 0);
   LocalPlanner lp;
