@@ -10,6 +10,9 @@
 //                  largest in the map/plan thread's CPU time (what load does not inflate)
 //   improves, improves_taken, improve_cpu_max_ms   the anytime improvements after replans
 //                  (not in the replan figures: the robot does not wait for them)
+//   reroutes, reroutes_taken, reroute_cpu_max_ms   the requests for a way round a person
+//                  (navigator.reroute_for_movers; not improvements, not replans: the robot
+//                  drives or yields meanwhile)
 //   route_bound_mps        mean over the runs of the best average speed the route the robot
 //                  drove allows (its true trajectory; core/planning/route_time.h: the run's
 //                  band controller limits, the turns in place at start and goal included)
@@ -136,6 +139,8 @@ void BM_TaskSeeds(benchmark::State& state, const std::string& name) {
     std::vector<double> speeds, first_ms, replan_ms, replan_cpu_ms;
     std::uint64_t improves = 0, improves_taken = 0;
     double improve_cpu_max_ms = 0.0;
+    std::uint64_t reroutes = 0, reroutes_taken = 0;
+    double reroute_cpu_max_ms = 0.0;
     std::vector<double> bounds, bounds_noturn, of_bound, bounds_rate;
     std::vector<double> loc_rms_m, loc_rms_yaw_deg;  // per run, against the world's truth
     int bound_errors = 0;
@@ -166,6 +171,12 @@ void BM_TaskSeeds(benchmark::State& state, const std::string& name) {
       loc_rms_yaw_deg.push_back(rep.localization.rms_yaw_rad * 180.0 / 3.141592653589793);
       bool first = true;
       for (const auto& p : r->plans) {
+        if (p.reroute) {
+          ++reroutes;
+          reroutes_taken += p.verdict == ImproveVerdict::kTaken ? 1 : 0;
+          reroute_cpu_max_ms = std::max(reroute_cpu_max_ms, p.cpu_ms);
+          continue;
+        }
         if (p.improve) {
           ++improves;
           improves_taken += p.verdict == ImproveVerdict::kTaken ? 1 : 0;
@@ -222,6 +233,9 @@ void BM_TaskSeeds(benchmark::State& state, const std::string& name) {
     state.counters["improves"] = static_cast<double>(improves);
     state.counters["improves_taken"] = static_cast<double>(improves_taken);
     state.counters["improve_cpu_max_ms"] = improve_cpu_max_ms;
+    state.counters["reroutes"] = static_cast<double>(reroutes);
+    state.counters["reroutes_taken"] = static_cast<double>(reroutes_taken);
+    state.counters["reroute_cpu_max_ms"] = reroute_cpu_max_ms;
     state.counters["route_bound_mps"] = mean(bounds);
     state.counters["route_bound_noturn_mps"] = mean(bounds_noturn);
     state.counters["speed_of_bound"] = mean(of_bound);
