@@ -181,13 +181,11 @@ double PlanWorker::apply_obstacles(const PlanRequestMsg& msg, PlanRecord& rec, b
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
-bool PlanWorker::current_path_blocked(const Point2D& p) const noexcept {
-  const std::size_t n = current_path_.size();
-  if (n < 2) return false;
-  std::size_t best_i = 0;
-  double best_t = 0.0;
+PlanWorker::PathPoint PlanWorker::nearest_on_current_path(const Point2D& p) const noexcept {
+  // Over all segments (a path of two points or more).
+  PathPoint best;
   double best_d2 = std::numeric_limits<double>::infinity();
-  for (std::size_t i = 0; i + 1 < n; ++i) {
+  for (std::size_t i = 0; i + 1 < current_path_.size(); ++i) {
     const Point2D& a = current_path_[i];
     const Point2D& b = current_path_[i + 1];
     const double dx = b.x_m - a.x_m;
@@ -197,16 +195,20 @@ bool PlanWorker::current_path_blocked(const Point2D& p) const noexcept {
         l2 > 0.0 ? std::clamp(((p.x_m - a.x_m) * dx + (p.y_m - a.y_m) * dy) / l2, 0.0, 1.0) : 0.0;
     const double qx = a.x_m + t * dx - p.x_m;
     const double qy = a.y_m + t * dy - p.y_m;
-    if (qx * qx + qy * qy < best_d2) {
-      best_d2 = qx * qx + qy * qy;
-      best_i = i;
-      best_t = t;
+    const double d2 = qx * qx + qy * qy;
+    if (d2 < best_d2) {
+      best_d2 = d2;
+      best = {i, t, std::sqrt(d2), {a.x_m + t * dx, a.y_m + t * dy}};
     }
   }
-  const Point2D& a = current_path_[best_i];
-  const Point2D& b = current_path_[best_i + 1];
-  Point2D from{a.x_m + best_t * (b.x_m - a.x_m), a.y_m + best_t * (b.y_m - a.y_m)};
-  for (std::size_t i = best_i + 1; i < n; ++i) {
+  return best;
+}
+
+bool PlanWorker::current_path_blocked(const Point2D& p) const noexcept {
+  if (current_path_.size() < 2) return false;
+  const PathPoint near = nearest_on_current_path(p);
+  Point2D from = near.point;
+  for (std::size_t i = near.segment + 1; i < current_path_.size(); ++i) {
     if (!map_.segment_free(map_.to_grid(from), map_.to_grid(current_path_[i]))) return true;
     from = current_path_[i];
   }
@@ -218,30 +220,11 @@ double PlanWorker::remaining_length(const Point2D& p) const noexcept {
   if (n == 0) return 0.0;
   if (n == 1) return std::hypot(p.x_m - current_path_[0].x_m, p.y_m - current_path_[0].y_m);
   // The nearest point over all segments, then the way along the path from it to the goal.
-  double best_d2 = std::numeric_limits<double>::infinity();
-  std::size_t best_i = 0;
-  double best_t = 0.0;
-  for (std::size_t i = 0; i + 1 < n; ++i) {
-    const Point2D& a = current_path_[i];
-    const Point2D& b = current_path_[i + 1];
-    const double dx = b.x_m - a.x_m;
-    const double dy = b.y_m - a.y_m;
-    const double l2 = dx * dx + dy * dy;
-    double t = l2 > 0.0 ? ((p.x_m - a.x_m) * dx + (p.y_m - a.y_m) * dy) / l2 : 0.0;
-    t = std::clamp(t, 0.0, 1.0);
-    const double qx = a.x_m + t * dx - p.x_m;
-    const double qy = a.y_m + t * dy - p.y_m;
-    const double d2 = qx * qx + qy * qy;
-    if (d2 < best_d2) {
-      best_d2 = d2;
-      best_i = i;
-      best_t = t;
-    }
-  }
-  const Point2D& a = current_path_[best_i];
-  const Point2D& b = current_path_[best_i + 1];
-  double len = std::sqrt(best_d2) + (1.0 - best_t) * std::hypot(b.x_m - a.x_m, b.y_m - a.y_m);
-  for (std::size_t i = best_i + 1; i + 1 < n; ++i) {
+  const PathPoint near = nearest_on_current_path(p);
+  const Point2D& a = current_path_[near.segment];
+  const Point2D& b = current_path_[near.segment + 1];
+  double len = near.distance_m + (1.0 - near.t) * std::hypot(b.x_m - a.x_m, b.y_m - a.y_m);
+  for (std::size_t i = near.segment + 1; i + 1 < n; ++i) {
     len += std::hypot(current_path_[i + 1].x_m - current_path_[i].x_m,
                       current_path_[i + 1].y_m - current_path_[i].y_m);
   }

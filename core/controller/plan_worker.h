@@ -145,6 +145,14 @@ class PlanWorker {
   /// Whether the current path, from the point on it nearest to `p` on, touches a blocked
   /// cell of the map as it is now (the overlay laid).
   [[nodiscard]] bool current_path_blocked(const Point2D& p) const noexcept;
+  /// The point of the current path (two points or more) nearest to `p`.
+  struct PathPoint {
+    std::size_t segment = 0;  ///< from current_path_[segment] ...
+    double t = 0.0;           ///< ... this fraction of the way to the next point
+    double distance_m = 0.0;  ///< from `p`
+    Point2D point;
+  };
+  [[nodiscard]] PathPoint nearest_on_current_path(const Point2D& p) const noexcept;
   /// The current path's length from the point on it nearest to `p` (plus the way there).
   [[nodiscard]] double remaining_length(const Point2D& p) const noexcept;
   /// Publishes `path` (after `lead` when given) in the path mailbox; returns its id.
