@@ -58,18 +58,23 @@ void BM_BandUpdate(benchmark::State& state) {
 }
 BENCHMARK(BM_BandUpdate)->ArgName("obstacle")->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
-// Movers walking along the corridor 1.3 m beside the path, 0.6 m apart (1 s of way: 0.8 m).
-void BM_BandUpdateSwept(benchmark::State& state) {
-  Scene s(false);
-  const CostmapClearance base(s.costmap);
+// `n` movers walking along the corridor 1.3 m beside the path, 0.6 m apart (1 s of way: 0.8 m).
+std::array<TrackedObstacle, ObstacleTracker::kMaxTracks> corridor_movers(std::size_t n) {
   std::array<TrackedObstacle, ObstacleTracker::kMaxTracks> movers{};
-  const auto n = static_cast<std::size_t>(state.range(0));
   for (std::size_t i = 0; i < n; ++i) {
     movers[i].position = {4.0 + 0.6 * static_cast<double>(i), 3.7};
     movers[i].velocity = {0.8, 0.0};
     movers[i].radius_m = 0.25;
     movers[i].moving = true;
   }
+  return movers;
+}
+
+void BM_BandUpdateSwept(benchmark::State& state) {
+  Scene s(false);
+  const CostmapClearance base(s.costmap);
+  const auto n = static_cast<std::size_t>(state.range(0));
+  const auto movers = corridor_movers(n);
   time_band_update(
       state, s, SweptMoverClearance(base, std::span<const TrackedObstacle>(movers.data(), n), 1.0));
 }
@@ -85,14 +90,8 @@ BENCHMARK(BM_BandUpdateSwept)
 void BM_BandUpdateSweptArrival(benchmark::State& state) {
   Scene s(false);
   const CostmapClearance base(s.costmap);
-  std::array<TrackedObstacle, ObstacleTracker::kMaxTracks> movers{};
   const auto n = static_cast<std::size_t>(state.range(0));
-  for (std::size_t i = 0; i < n; ++i) {
-    movers[i].position = {4.0 + 0.6 * static_cast<double>(i), 3.7};
-    movers[i].velocity = {0.8, 0.0};
-    movers[i].radius_m = 0.25;
-    movers[i].moving = true;
-  }
+  const auto movers = corridor_movers(n);
   const RobotArrival arrival{{3.5, 5.0}, 0.8, 1.0, 0.5, 0.6};
   time_band_update(
       state, s,

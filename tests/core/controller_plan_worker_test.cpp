@@ -55,9 +55,11 @@ class PlanWorkerTest : public ::testing::Test {
     ASSERT_TRUE(wo.ok()) << wo.error();
     worker = std::move(*wo);
   }
-  /// Pushes a request; `improve` names the path to improve.
-  void push(std::uint32_t id, const Pose2D& start, const std::vector<Point2D>& obstacles,
-            bool with_obstacles, bool improve = false, std::uint32_t current_path_id = 0) {
+  /// A request to kGoal; `improve` names the path to improve.
+  static std::unique_ptr<PlanRequestMsg> request(std::uint32_t id, const Pose2D& start,
+                                                 const std::vector<Point2D>& obstacles,
+                                                 bool with_obstacles, bool improve,
+                                                 std::uint32_t current_path_id) {
     auto msg = std::make_unique<PlanRequestMsg>();
     msg->request.id = id;
     msg->request.start = start;
@@ -68,6 +70,12 @@ class PlanWorkerTest : public ::testing::Test {
     msg->request.current_path_id = current_path_id;
     msg->obstacle_count = static_cast<std::uint32_t>(obstacles.size());
     for (std::size_t i = 0; i < obstacles.size(); ++i) msg->obstacles[i] = obstacles[i];
+    return msg;
+  }
+  /// Pushes a request; `improve` names the path to improve.
+  void push(std::uint32_t id, const Pose2D& start, const std::vector<Point2D>& obstacles,
+            bool with_obstacles, bool improve = false, std::uint32_t current_path_id = 0) {
+    auto msg = request(id, start, obstacles, with_obstacles, improve, current_path_id);
     ASSERT_TRUE(ch->plan_requests.try_push(std::move(*msg)));
   }
   navigator::PlanResult result() {
@@ -400,15 +408,8 @@ class RerouteTest : public PlanWorkerTest {
   /// A reroute of path `current` with these movers (the robot at kStart, at `speed_mps`).
   void push_reroute(std::uint32_t id, std::uint32_t current,
                     const std::vector<planning::MovingObstacle>& movers, double speed_mps = 0.8) {
-    auto msg = std::make_unique<PlanRequestMsg>();
-    msg->request.id = id;
-    msg->request.start = kStart;
-    msg->request.goal = kGoal;
-    msg->request.goal_tolerance_xy_m = 0.15;
-    msg->request.use_local_obstacles = true;
-    msg->request.improve = true;
+    auto msg = request(id, kStart, {}, true, true, current);
     msg->request.reroute = true;
-    msg->request.current_path_id = current;
     msg->mover_count = static_cast<std::uint32_t>(movers.size());
     for (std::size_t i = 0; i < movers.size(); ++i) msg->movers[i] = movers[i];
     msg->robot_speed_mps = speed_mps;
