@@ -407,11 +407,12 @@ Expected<NavRunResult> run_navigation(const drivers::sim::Task& task, const MapB
   double improve_cpu_max_ms = 0.0;
   std::size_t reroutes = 0;
   std::size_t reroutes_taken = 0;
+  double reroute_cpu_max_ms = 0.0;
   for (const auto& p : res.plans) {
     if (p.reroute) {
       ++reroutes;
       reroutes_taken += p.verdict == ImproveVerdict::kTaken ? 1 : 0;
-      improve_cpu_max_ms = std::max(improve_cpu_max_ms, p.cpu_ms);
+      reroute_cpu_max_ms = std::max(reroute_cpu_max_ms, p.cpu_ms);
       continue;
     }
     if (p.improve) {
@@ -528,6 +529,7 @@ Expected<NavRunResult> run_navigation(const drivers::sim::Task& task, const MapB
   res.json["planning"]["improve_cpu_max_ms"] = improve_cpu_max_ms;
   res.json["planning"]["reroutes"] = reroutes;
   res.json["planning"]["reroutes_taken"] = reroutes_taken;
+  res.json["planning"]["reroute_cpu_max_ms"] = reroute_cpu_max_ms;
   res.json["localization"]["samples"] = n_track;
   res.json["rt"]["mode"] = opt.realtime ? "realtime" : "lockstep";
   res.json["rt"]["alloc_guard"] = rt::AllocCounter::hook_installed();

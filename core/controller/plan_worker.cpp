@@ -154,31 +154,34 @@ bool PlanWorker::snap_to_free(Point2D& p, double radius_m) const noexcept {
   return found;
 }
 
-double PlanWorker::apply_obstacles(const PlanRequestMsg& msg, PlanRecord& rec, bool ways_only) {
+double PlanWorker::lay_overlay(std::span<const Point2D> points) {
   const auto t0 = std::chrono::steady_clock::now();
-  if (msg.request.use_local_obstacles) {
-    std::span<const Point2D> points(msg.obstacles.data(), ways_only ? 0 : msg.obstacle_count);
-    if (msg.request.reroute && msg.mover_count > 0) {
-      // The costmap's points, then the ways' marks after them (no allocation: reserved).
-      overlay_.assign(points.begin(), points.end());
-      const std::size_t used = overlay_.size();
-      overlay_.resize(overlay_.capacity());
-      const std::size_t marks = planning::mover_way_points(
-          w_.reroute.way, {msg.request.start.x_m, msg.request.start.y_m}, msg.robot_speed_mps,
-          std::span<const planning::MovingObstacle>(
-              msg.movers.data(), std::min<std::size_t>(msg.mover_count, kMaxRequestMovers)),
-          std::span<Point2D>(overlay_).subspan(used));
-      overlay_.resize(used + marks);
-      rec.way_points = static_cast<std::uint32_t>(marks);
-      points = overlay_;
-    }
-    map_.set_overlay(points);
-    overlay_set_ = !points.empty();
-  } else if (overlay_set_) {
-    map_.clear_overlay();
-    overlay_set_ = false;
-  }
+  map_.set_overlay(points);
+  overlay_set_ = !points.empty();
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+double PlanWorker::apply_obstacles(const PlanRequestMsg& msg) {
+  if (msg.request.use_local_obstacles) {
+    return lay_overlay(std::span<const Point2D>(msg.obstacles.data(), msg.obstacle_count));
+  }
+  if (!overlay_set_) return 0.0;
+  return lay_overlay({});
+}
+
+std::span<const Point2D> PlanWorker::reroute_overlay(const PlanRequestMsg& msg, PlanRecord& rec) {
+  // The costmap's points, then the ways' marks after them (no allocation: reserved).
+  overlay_.assign(msg.obstacles.begin(), msg.obstacles.begin() + msg.obstacle_count);
+  const std::size_t used = overlay_.size();
+  overlay_.resize(overlay_.capacity());
+  const std::size_t marks = planning::mover_way_points(
+      w_.reroute.way, {msg.request.start.x_m, msg.request.start.y_m}, msg.robot_speed_mps,
+      std::span<const planning::MovingObstacle>(
+          msg.movers.data(), std::min<std::size_t>(msg.mover_count, kMaxRequestMovers)),
+      std::span<Point2D>(overlay_).subspan(used));
+  overlay_.resize(used + marks);
+  rec.way_points = static_cast<std::uint32_t>(marks);
+  return overlay_;
 }
 
 PlanWorker::PathPoint PlanWorker::nearest_on_current_path(const Point2D& p) const noexcept {
@@ -289,13 +292,16 @@ void PlanWorker::improve(const PlanRequestMsg& msg, Point2D start, Point2D goal,
   if (req.reroute) {
     // Does the current path cross the ways at all? Their marks alone first (the costmap's
     // view of the tables is not the static map's, and is no reason to switch).
-    rec.overlay_ms = apply_obstacles(msg, rec, true);
+    const std::span<const Point2D> all = reroute_overlay(msg, rec);
+    rec.overlay_ms = lay_overlay(all.last(rec.way_points));
     if (rec.way_points == 0 || !current_path_blocked(start)) {
       rec.verdict = ImproveVerdict::kNotBlocked;
       return;
     }
+    rec.overlay_ms += lay_overlay(all);
+  } else {
+    rec.overlay_ms = apply_obstacles(msg);
   }
-  rec.overlay_ms += apply_obstacles(msg, rec);
   rec.remaining_m = remaining_length(start);
   // An obstacle point on a cell the static map has free for the footprint is a new one (a
   // person, a chair); the costmap also sees the tables and walls, which do not count. A
@@ -380,7 +386,7 @@ void PlanWorker::answer(const PlanRequestMsg& msg) {
     records_.push_back(std::move(rec));
     return;
   }
-  const double overlay_ms = apply_obstacles(msg, rec);
+  const double overlay_ms = apply_obstacles(msg);
   snap_ends(req, start, goal, rec);
   planning::GlobalPlanner& planner = replanner();
   // A replan goes through replan() (the overlay is laid already): to the same goal it may add

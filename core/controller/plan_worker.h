@@ -139,9 +139,13 @@ class PlanWorker {
   /// An improvement request: fills `rec`, publishes a path when one is taken.
   void improve(const PlanRequestMsg& msg, Point2D start, Point2D goal, std::uint64_t seed,
                PlanRecord& rec, navigator::PlanResult& result);
-  /// Lays the request's obstacles (replans, improvements) or clears them (first plans); a
-  /// reroute's with its movers' ways (counted in rec.way_points) — or only those.
-  double apply_obstacles(const PlanRequestMsg& msg, PlanRecord& rec, bool ways_only = false);
+  /// Lays the request's obstacles (replans, improvements) or clears them (first plans).
+  double apply_obstacles(const PlanRequestMsg& msg);
+  /// Lays `points` over the static map (none: the static map alone); the time it took, ms.
+  double lay_overlay(std::span<const Point2D> points);
+  /// A reroute's overlay, built in overlay_: the costmap's points, then the movers' way marks
+  /// (their number in rec.way_points: the span's last ones).
+  std::span<const Point2D> reroute_overlay(const PlanRequestMsg& msg, PlanRecord& rec);
   /// Whether the current path, from the point on it nearest to `p` on, touches a blocked
   /// cell of the map as it is now (the overlay laid).
   [[nodiscard]] bool current_path_blocked(const Point2D& p) const noexcept;
