@@ -160,11 +160,12 @@ localization:                  # AMCL, names as in ROS amcl
   initial_std_yaw_rad: 0.2
   # Continuity gate: once localized, a heaviest cluster this far from where odometry carries
   # the estimate is a jump (a person hiding part of the scan), followed only after it stays
-  # the heaviest, matching the scan as well, for jump_confirm_updates updates (or at once when
-  # the tracked pose no longer matches: a kidnap).
+  # the heaviest, matching the scan better by jump_min_match_gain, for jump_confirm_updates
+  # updates (or at once when the tracked pose no longer matches: a kidnap).
   jump_gate_xy_m: 0.5          # 0: gate off
   jump_gate_yaw_rad: 0.5
   jump_confirm_updates: 3
+  jump_min_match_gain: 0.1     # share of the beams a far pose must match more than the tracked one
   jump_keep_fraction: 0.5      # share of a disputed resampling kept on the tracked pose
   seed: 1
 

@@ -98,6 +98,7 @@ ControllerOptions controller_options(const service::Config& c, Mode mode) {
   o.amcl.jump_gate_yaw_rad = l.jump_gate_yaw_rad;
   o.amcl.jump_confirm_updates = l.jump_confirm_updates;
   o.amcl.jump_keep_fraction = l.jump_keep_fraction;
+  o.amcl.jump_min_match_gain = l.jump_min_match_gain;
   o.amcl.seed = l.seed;
   o.initial_std_xy_m = l.initial_std_xy_m;
   o.initial_std_yaw_rad = l.initial_std_yaw_rad;

@@ -93,6 +93,9 @@ Expected<void> Amcl::init(const maps::OccupancyGrid& map, const AmclOptions& o) 
     return bad("jump_gate_xy_m must be finite and >= 0, jump_gate_yaw_rad finite and > 0");
   }
   if (o.jump_confirm_updates < 1) return bad("jump_confirm_updates must be at least 1");
+  if (!(o.jump_min_match_gain >= 0.0 && o.jump_min_match_gain <= 1.0)) {
+    return bad("jump_min_match_gain must be in [0, 1]");
+  }
   if (!(o.jump_keep_fraction >= 0.0 && o.jump_keep_fraction <= 1.0)) {
     return bad("jump_keep_fraction must be in [0, 1]");
   }
@@ -690,12 +693,15 @@ Amcl::JumpVerdict Amcl::compute_estimate(int beams, const Pose2D& odom) noexcept
       }
       if (t_w > 0.0) (void)cluster_stats(-1, &predicted, t_mean, t_cov);
       const double match_tracked = match_fraction(t_mean, beams);
-      // A far cluster counts towards a jump only while its pose explains the scan at least as
-      // well as the tracked one. The heavier one may be no place at all: random particles
-      // spread over the map join into one cluster whose mean lies between them (the café,
-      // issue 9: 0.68 of the weight, a mean matching 0.33 of the beams against 0.60 at the
-      // tracked pose).
-      far_streak_ = match_fraction(mean, beams) >= match_tracked ? far_streak_ + 1 : 0;
+      // A far cluster counts towards a jump only while its pose explains the scan clearly
+      // better than the tracked one (jump_min_match_gain). The heavier one may be no place at
+      // all: random particles spread over the map join into one cluster whose mean lies
+      // between them (the café, issue 9: 0.68 of the weight, a mean matching 0.33 of the beams
+      // against 0.60 at the tracked pose).
+      far_streak_ =
+          far_match_wins(match_fraction(mean, beams), match_tracked, o_.jump_min_match_gain)
+              ? far_streak_ + 1
+              : 0;
       if (match_tracked < o_.lost_match_fraction || far_streak_ >= o_.jump_confirm_updates) {
         verdict = JumpVerdict::kTaken;  // a kidnap, or a far hypothesis that has held: follow it
         far_streak_ = 0;

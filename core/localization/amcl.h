@@ -102,10 +102,24 @@ struct AmclOptions {
   // no random particles: every disputed update is a fresh contest, not a compounded one.
   /// A cluster whose mean is farther than this from the prediction is a jump (0: gate off).
   double jump_gate_xy_m = 0.5;
-  double jump_gate_yaw_rad = 0.5;   ///< ... or whose heading differs by more than this
-  int jump_confirm_updates = 3;     ///< updates a far cluster must stay heaviest to be followed
+  double jump_gate_yaw_rad = 0.5;  ///< ... or whose heading differs by more than this
+  int jump_confirm_updates = 3;    ///< updates a far cluster must stay heaviest to be followed
+  /// An update counts towards a jump only when the far pose matches at least this share of
+  /// the used beams more than the tracked pose. A tie is no evidence for a pose odometry says
+  /// the base cannot have reached: in the mapped café a cluster of random particles 4.5 m along
+  /// the platform's wall matched 1 or 2 beams in 60 more, three updates running, and was
+  /// followed (issue 9, task5_se10 seed 63). 0: at least as well.
+  double jump_min_match_gain = 0.1;
   double jump_keep_fraction = 0.5;  ///< share of a disputed resampling kept on the tracked pose
 };
+
+/// Whether a disputed update counts towards a jump: the far pose matches at least
+/// `min_gain` of the used beams more than the tracked one (AmclOptions::jump_min_match_gain).
+/// Real-time safe.
+[[nodiscard]] constexpr bool far_match_wins(double match_far, double match_tracked,
+                                            double min_gain) noexcept {
+  return match_far >= match_tracked + min_gain;
+}
 
 enum class LocalizationHealth {
   kUninitialized,  ///< no initial pose and no global localization yet

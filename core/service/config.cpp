@@ -516,6 +516,7 @@ void read_all(Ctx& ctx, const YAML::Node& root, Config& c) {
     s.number("jump_gate_xy_m", a.jump_gate_xy_m, nonneg(10.0));
     s.number("jump_gate_yaw_rad", a.jump_gate_yaw_rad, positive(std::numbers::pi));
     s.integer("jump_confirm_updates", a.jump_confirm_updates, 1, 100);
+    s.number("jump_min_match_gain", a.jump_min_match_gain, probability());
     s.number("jump_keep_fraction", a.jump_keep_fraction, probability());
     s.integer("seed", a.seed, 0, std::numeric_limits<long long>::max());
     s.finish();

@@ -235,6 +235,7 @@ struct LocalizationConfig {
   double jump_gate_xy_m = 0.5;
   double jump_gate_yaw_rad = 0.5;
   int jump_confirm_updates = 3;
+  double jump_min_match_gain = 0.1;
   double jump_keep_fraction = 0.5;
   std::uint64_t seed = 1;
   friend bool operator==(const LocalizationConfig&, const LocalizationConfig&) = default;

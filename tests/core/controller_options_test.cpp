@@ -62,12 +62,13 @@ TEST(ControllerOptions, KeepClearMoverPathFieldsReachTheFilter) {
 TEST(ControllerOptions, LocalizationJumpGateReachesAmcl) {
   const auto c = parse_ok(
       "localization:\n  jump_gate_xy_m: 0.7\n  jump_gate_yaw_rad: 0.4\n"
-      "  jump_confirm_updates: 5\n  jump_keep_fraction: 0.3\n");
+      "  jump_confirm_updates: 5\n  jump_keep_fraction: 0.3\n  jump_min_match_gain: 0.05\n");
   const auto a = controller_options(c, Mode::kNavigate).amcl;
   EXPECT_DOUBLE_EQ(a.jump_gate_xy_m, 0.7);
   EXPECT_DOUBLE_EQ(a.jump_gate_yaw_rad, 0.4);
   EXPECT_EQ(a.jump_confirm_updates, 5);
   EXPECT_DOUBLE_EQ(a.jump_keep_fraction, 0.3);
+  EXPECT_DOUBLE_EQ(a.jump_min_match_gain, 0.05);
   // The file's defaults are AMCL's own.
   const auto d = controller_options(service::Config{}, Mode::kNavigate).amcl;
   const AmclOptions own;
@@ -75,16 +76,19 @@ TEST(ControllerOptions, LocalizationJumpGateReachesAmcl) {
   EXPECT_DOUBLE_EQ(d.jump_gate_yaw_rad, own.jump_gate_yaw_rad);
   EXPECT_EQ(d.jump_confirm_updates, own.jump_confirm_updates);
   EXPECT_DOUBLE_EQ(d.jump_keep_fraction, own.jump_keep_fraction);
+  EXPECT_DOUBLE_EQ(d.jump_min_match_gain, own.jump_min_match_gain);
   // The ranges' edges: the file accepts what AMCL accepts, and not beyond.
   for (const char* bad :
        {"localization:\n  jump_confirm_updates: 0\n", "localization:\n  jump_gate_yaw_rad: 0\n",
-        "localization:\n  jump_keep_fraction: 1.01\n", "localization:\n  jump_gate_xy_m: -0.1\n"}) {
+        "localization:\n  jump_keep_fraction: 1.01\n", "localization:\n  jump_gate_xy_m: -0.1\n",
+        "localization:\n  jump_min_match_gain: -0.01\n",
+        "localization:\n  jump_min_match_gain: 1.01\n"}) {
     EXPECT_FALSE(
         service::parse_config(bad, "t.yaml", std::string(INCLINE_SOURCE_DIR) + "/config").ok())
         << bad;
   }
   EXPECT_TRUE(parse_ok("localization:\n  jump_gate_xy_m: 0\n  jump_confirm_updates: 1\n"
-                       "  jump_keep_fraction: 0\n")
+                       "  jump_keep_fraction: 0\n  jump_min_match_gain: 0\n")
                   .localization.jump_gate_xy_m == 0.0);
 }
 

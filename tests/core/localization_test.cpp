@@ -735,6 +735,46 @@ TEST(LocalizationAmcl, ContinuityGateNeverFollowsAHeavierClusterThatMatchesWorse
   }
 }
 
+// jump_min_match_gain: a far pose that matches the scan better, but by less than the gain, is
+// never followed; the rule itself on both sides of the gain.
+TEST(LocalizationAmcl, ContinuityGateFollowsOnlyAFarPoseThatMatchesBetterByTheGain) {
+  EXPECT_TRUE(far_match_wins(0.70, 0.60, 0.1 - 1e-9));
+  EXPECT_FALSE(far_match_wins(0.70, 0.60, 0.1 + 1e-9));
+  EXPECT_TRUE(far_match_wins(0.60, 0.60, 0.0));  // 0: a tie counts, as before the option
+  EXPECT_FALSE(far_match_wins(0.60 - 1e-9, 0.60, 0.0));
+  // With 3 beams in 5 from the far pose it matches about 0.2 of the beams more than the
+  // tracked one (the previous test): followed at the third update with the default gain,
+  // never over 6 updates with a gain of 0.5.
+  for (const double gain : {0.1, 0.5}) {
+    SCOPED_TRACE(gain);
+    TwoHypotheses room;
+    Amcl amcl;
+    auto o = room.options();
+    ASSERT_DOUBLE_EQ(AmclOptions{}.jump_min_match_gain, 0.1);
+    o.jump_min_match_gain = gain;
+    ASSERT_TRUE(amcl.init(room.map, o).ok());
+    room.start(amcl);
+    LaserScan scan;
+    for (int k = 1; k <= 6; ++k) {
+      auto* ps = const_cast<Pose2D*>(amcl.particles());
+      for (int i = 0; i < amcl.particle_count(); ++i) {
+        if (i % 64 != 0) ps[i] = compose(room.far, between(room.truth, ps[i]));
+      }
+      room.scan(scan, 3);
+      const auto r = amcl.update({}, scan, true);
+      if (gain > 0.2 || k < 3) {
+        EXPECT_TRUE(r.jump_rejected) << k;
+        EXPECT_LT(position_error(amcl.estimate().pose, room.truth), 0.1) << k;
+      } else {
+        EXPECT_TRUE(r.relocalized) << k;
+        EXPECT_LT(position_error(amcl.estimate().pose, room.far), 0.1) << k;
+        break;
+      }
+    }
+    EXPECT_EQ(amcl.relocalizations(), gain > 0.2 ? 0 : 1);
+  }
+}
+
 TEST(LocalizationAmcl, ContinuityGateForgetsADisputeTheTrackedPoseWins) {
   TwoHypotheses room;
   Amcl amcl;
@@ -974,6 +1014,18 @@ TEST(LocalizationAmcl, RejectsBadOptionsNamingTheField) {
   r = amcl.init(map, o);
   ASSERT_FALSE(r.ok());
   EXPECT_NE(r.error().find("jump_keep_fraction"), std::string::npos);
+  for (const double gain : {-0.01, 1.01}) {
+    o = room_options();
+    o.jump_min_match_gain = gain;
+    r = amcl.init(map, o);
+    ASSERT_FALSE(r.ok()) << gain;
+    EXPECT_NE(r.error().find("jump_min_match_gain"), std::string::npos);
+  }
+  for (const double gain : {0.0, 1.0}) {
+    o = room_options();
+    o.jump_min_match_gain = gain;
+    EXPECT_TRUE(amcl.init(map, o).ok()) << gain;
+  }
 }
 
 TEST(LocalizationAmcl, PoseBetweenUpdatesFollowsOdometry) {
