@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstdlib>
 #include <limits>
+#include <map>
+#include <numbers>
 #include <sstream>
 #include <type_traits>
 
@@ -477,7 +479,17 @@ Ground analyse_columns(const VoxelColumns& cols, const TraverseOptions& o) {
 // into j where allowed(i, j)).
 class Geodesic {
  public:
-  explicit Geodesic(const Ground& g) : g_(g), dist_(static_cast<std::size_t>(g.w * g.h), kInf) {}
+  explicit Geodesic(const Ground& g)
+      : g_(g),
+        dist_(static_cast<std::size_t>(g.w * g.h), kInf),
+        source_(static_cast<std::size_t>(g.w * g.h), 0) {}
+
+  /// Per cell reached by the last run(): the seed whose wave reached it first.
+  [[nodiscard]] const std::vector<std::size_t>& source() const { return source_; }
+  /// The distances of the last run() (kInf where it did not reach).
+  [[nodiscard]] const std::vector<int>& run_result() const { return dist_; }
+  /// The cells the last run() reached.
+  [[nodiscard]] const std::vector<std::size_t>& reached() const { return touched_; }
 
   template <class Allowed>
   const std::vector<int>& run(const std::vector<std::size_t>& seeds, int max_dist,
@@ -488,6 +500,7 @@ class Geodesic {
     for (std::size_t s : seeds) {
       if (dist_[s] == 0) continue;
       dist_[s] = 0;
+      source_[s] = s;
       touched_.push_back(s);
       buckets_[0].push_back(s);
     }
@@ -513,6 +526,7 @@ class Geodesic {
           }
           if (dist_[j] == kInf) touched_.push_back(j);
           dist_[j] = nd;
+          source_[j] = source_[i];
           buckets_[static_cast<std::size_t>(nd % kBuckets)].push_back(j);
           ++pending;
         }
@@ -526,6 +540,7 @@ class Geodesic {
   static constexpr int kBuckets = 16;  // > the largest edge weight
   const Ground& g_;
   std::vector<int> dist_;
+  std::vector<std::size_t> source_;
   std::vector<std::size_t> touched_;
   std::array<std::vector<std::size_t>, kBuckets> buckets_;
 };
@@ -788,14 +803,19 @@ struct Classifier {
   // or to the cell after it (a one-cell strip of intermediate height along a face does not hide
   // the step); the higher cell is a drop-top, the lower one a rise-foot. Treads: ground between
   // a drop-top and a rise-foot of its own surface closer than the footprint's diameter (the
-  // robot fits on neither side of such a stair). Bands: step_edge_band_m on the upper side of
-  // every drop, stair_top_band_m where the drop lands on a tread (the top of a staircase).
+  // robot fits on neither side of such a stair), the two falling the same way with the foot
+  // behind the top: on a staircase the rise is behind the tread and the drop ahead of it.
+  // Bands: step_edge_band_m on the upper side of every drop, stair_top_band_m where the drop
+  // lands on a tread (the top of a staircase).
   void steps(std::vector<std::uint8_t>& tread, std::vector<std::uint8_t>& step,
              std::vector<std::uint8_t>& stair_top) {
     const std::size_t n = size();
     std::vector<std::uint8_t> drop_top(n, 0);
     std::vector<std::uint8_t> rise_foot(n, 0);
     std::vector<std::pair<std::size_t, std::size_t>> pairs;  // (upper, lower)
+    // Per drop-top and per rise-foot: the sum of its steps' fall directions (upper to lower).
+    std::vector<std::array<int, 2>> fall_top(n, {0, 0});
+    std::vector<std::array<int, 2>> fall_foot(n, {0, 0});
     for (int y = 0; y < g.h; ++y) {
       for (int x = 0; x < g.w; ++x) {
         const std::size_t i = g.at(x, y);
@@ -811,6 +831,10 @@ struct Classifier {
               drop_top[i] = 1;
               rise_foot[j] = 1;
               pairs.emplace_back(i, j);
+              fall_top[i][0] += dx;
+              fall_top[i][1] += dy;
+              fall_foot[j][0] += dx;
+              fall_foot[j][1] += dy;
               break;
             }
           }
@@ -832,33 +856,86 @@ struct Classifier {
     // other's height. A ramp's low side, where its drop to the floor grows from one step to two,
     // has cells within a step of both a drop-top (two rows up) and that drop's own foot (on the
     // floor): not a tread, since the top and the foot are a step apart.
-    const auto rows_of = [&](const std::vector<std::size_t>& seeds) {
-      std::vector<int> levels;
-      levels.reserve(seeds.size());
-      for (std::size_t i : seeds) levels.push_back(g.row[i]);
-      std::sort(levels.begin(), levels.end());
-      levels.erase(std::unique(levels.begin(), levels.end()), levels.end());
-      return levels;
+    // A tread lies between a drop-top (its edge ahead) and a rise-foot (its edge behind) whose
+    // steps fall the same way, the foot behind the top: on a staircase falling along d, the
+    // foot lies from the top against d. Tops and feet are grouped by row and by the octant of
+    // their fall (kNoFall: steps that cancel out), so that the nearest top is one of the tread's
+    // own front edge rather than its side; groups pair when their rows are within a step and
+    // their octants within 45 degrees. Along a slope's side the two kinds of edge lie side by
+    // side instead: where a tilted floor beside a ramp crosses a voxel row, the ramp's side
+    // drops two rows to the floor on one side of the contour and rises two rows from it on the
+    // other, both falling away from the ramp (its cells between them read as a tread,
+    // TraverseRobustness).
+    constexpr int kNoFall = 8;
+    const auto octant = [](const std::array<int, 2>& f) {
+      if (f[0] == 0 && f[1] == 0) return kNoFall;
+      const double a = std::atan2(static_cast<double>(f[1]), static_cast<double>(f[0]));
+      return static_cast<int>((std::lround(a / (std::numbers::pi / 4.0)) + 8) % 8);
     };
-    std::vector<std::size_t> sub;
-    const auto run_level = [&](const std::vector<std::size_t>& seeds,
-                               int z) -> const std::vector<int>& {
-      sub.clear();
-      for (std::size_t i : seeds) {
-        if (g.row[i] == z) sub.push_back(i);
+    const auto unit = [](int oct, double& ux, double& uy) {
+      if (oct == kNoFall) {
+        ux = uy = 0.0;
+        return;
       }
-      return geo.run(sub, diameter,
-                     [&](std::size_t j) { return std::abs(g.row[j] - z) <= g.step_rows; });
+      ux = std::cos(oct * std::numbers::pi / 4.0);
+      uy = std::sin(oct * std::numbers::pi / 4.0);
     };
-    std::vector<std::pair<int, std::vector<int>>> foot_dist;  // (foot row, distances)
-    for (int z : rows_of(feet)) foot_dist.emplace_back(z, run_level(feet, z));
-    for (int zt : rows_of(tops)) {
-      const std::vector<int>& dt = run_level(tops, zt);
-      for (const auto& [zf, df] : foot_dist) {
-        if (std::abs(zf - zt) > g.step_rows) continue;
-        for (std::size_t i = 0; i < n; ++i) {
+    const auto compatible = [](int a, int b) {
+      if (a == kNoFall || b == kNoFall) return true;
+      const int diff = std::abs(a - b) % 8;
+      return std::min(diff, 8 - diff) <= 1;
+    };
+    const auto foot_behind_top = [&](std::size_t t, std::size_t f, int ot, int of) {
+      if (t == f) return true;
+      double ax = 0.0;
+      double ay = 0.0;
+      double bx = 0.0;
+      double by = 0.0;
+      unit(ot, ax, ay);
+      unit(of, bx, by);
+      const double fx = ax + bx;
+      const double fy = ay + by;
+      const double fl = std::hypot(fx, fy);
+      if (fl < 1e-9) return true;  // no fall direction to compare with
+      int tx = 0;
+      int ty = 0;
+      int cx = 0;
+      int cy = 0;
+      cell_xy(t, tx, ty);
+      cell_xy(f, cx, cy);
+      const double vx = cx - tx;
+      const double vy = cy - ty;
+      // Within 60 degrees of the way back up the fall.
+      return -(vx * fx + vy * fy) > 0.5 * std::hypot(vx, vy) * fl;
+    };
+    using Group = std::pair<int, int>;  // (row, fall octant)
+    const auto groups = [&](const std::vector<std::size_t>& seeds,
+                            const std::vector<std::array<int, 2>>& fall) {
+      std::map<Group, std::vector<std::size_t>> out;
+      for (std::size_t i : seeds) out[{g.row[i], octant(fall[i])}].push_back(i);
+      return out;
+    };
+    const auto top_groups = groups(tops, fall_top);
+    const auto foot_groups = groups(feet, fall_foot);
+    Geodesic geo_foot(g);
+    const auto run_group = [&](Geodesic& on, const std::vector<std::size_t>& seeds, int z) {
+      on.run(seeds, diameter, [&](std::size_t j) { return std::abs(g.row[j] - z) <= g.step_rows; });
+    };
+    for (const auto& [tk, tseeds] : top_groups) {
+      const auto [zt, ot] = tk;
+      run_group(geo, tseeds, zt);
+      const std::vector<int>& dt = geo.run_result();
+      const std::vector<std::size_t>& st = geo.source();
+      for (const auto& [fk, fseeds] : foot_groups) {
+        const auto [zf, of] = fk;
+        if (std::abs(zf - zt) > g.step_rows || !compatible(ot, of)) continue;
+        run_group(geo_foot, fseeds, zf);
+        const std::vector<int>& df = geo_foot.run_result();
+        const std::vector<std::size_t>& sf = geo_foot.source();
+        for (std::size_t i : geo.reached()) {
           // Centre-to-centre between the edge cells, plus one cell: edge to edge.
-          if (g.ground(i) && dt[i] != kInf && df[i] != kInf && dt[i] + df[i] + kOrtho < diameter) {
+          if (g.ground(i) && df[i] != kInf && dt[i] + df[i] + kOrtho < diameter &&
+              foot_behind_top(st[i], sf[i], ot, of)) {
             tread[i] = 1;
           }
         }

@@ -153,18 +153,30 @@ TEST(TraverseRobustness, CafeShiftedOrTiltedKeepsItsClasses) {
   }
 }
 
-// Known gap, kept at the target and disabled so that it shows: tilted 0.2° along the ramp, a
-// false staircase (treads and a stair-top band) still appears at the ramp's south side near its
-// foot, where the tilted floor beside it crosses a voxel row (ramp_traversable 0.933, was 0.929;
-// 1.000 in the other four variants), and the ramp edges move by up to 0.06 between variants
-// (0.924-0.985, all above 0.9).
-TEST(TraverseRobustness, DISABLED_CafeShiftedOrTiltedKeepsItsRampScores) {
+// Tilted 0.2 degrees along the ramp, the floor beside the ramp's south side crosses a voxel
+// row near its foot; the ramp's side there once read as a staircase (ramp_traversable 0.933,
+// 1.000 in the other four variants). A tread now needs its rise behind it, not beside it.
+TEST(TraverseRobustness, CafeShiftedOrTiltedKeepsItsRampTraversable) {
   const Results& r = results();
+  ASSERT_EQ(r.scores.size(), std::size(kVariants));
   for (std::size_t i = 0; i < r.scores.size(); ++i) {
     SCOPED_TRACE(kVariants[i].name);
     const auto& s = r.scores[i];
     EXPECT_GE(s.ramp_traversable.fraction(), 0.95);
     EXPECT_NEAR(s.ramp_traversable.fraction(), r.scores[0].ramp_traversable.fraction(), 0.02);
+  }
+}
+
+// Known gap, kept at the target and disabled so that it shows: the ramp edges move by up to
+// 0.06 between variants (0.924-0.985, all above the 0.9 the test above asks). Shifted by 2 cm
+// or tilted about x, the ramp's side face, on a voxel boundary, puts its hits in the column
+// outside the ramp near its foot; that strip joins the slope region, and the 0.10 m side band
+// measured from it leaves the band's inner cell free for the first 0.8 m of the ramp.
+TEST(TraverseRobustness, DISABLED_CafeShiftedOrTiltedKeepsItsRampEdges) {
+  const Results& r = results();
+  for (std::size_t i = 0; i < r.scores.size(); ++i) {
+    SCOPED_TRACE(kVariants[i].name);
+    const auto& s = r.scores[i];
     EXPECT_NEAR(s.ramp_edges_occupied.fraction(), r.scores[0].ramp_edges_occupied.fraction(), 0.02);
   }
 }

@@ -210,6 +210,30 @@ TEST(TraversableMap, SlopeSideEdgesAreOccupiedDownToTheFoot) {
   EXPECT_GE(count(t, 4.0, 1.6, 4 + len, 2.4, is_free).fraction(), 0.97);
 }
 
+TEST(TraversableMap, ASlopesSideBesideAFloorContourIsNoStaircase) {
+  // The ramp above beside a floor that crosses a voxel boundary (z = 0 is the top of row -1;
+  // east of x = 5.05 a 0.15 m strip along the ramp's south side is at 0.03 m, in row 0, as a
+  // floor tilted by a few centimetres reads). The ramp climbs from row 1 to row 2 at x = 5.2:
+  // west of there its side drops two rows to the floor, east of it it rises two rows from the
+  // strip. A drop-top and a rise-foot within a step of each other's height and closer than the
+  // footprint's diameter, but side by side along the ramp's side, both falling away from the
+  // ramp, not one behind the other as on stairs: the old rule made 223 of the ramp's cells
+  // treads and stair tops (the café tilted by 0.2 degrees, TraverseRobustness).
+  VoxelBuilder b;
+  const double len = 0.36 / std::tan(4.76 * kDeg);
+  b.ground(0, 0, 4 + len + 3, 4, [=](double x, double y) {
+    if (x >= 4 + len) return 0.36;
+    if (x < 4 || y < 1.4 || y >= 2.6) return x >= 5.05 && y >= 1.25 && y < 1.4 ? 0.03 : 0.0;
+    return (x - 4.0) / len * 0.36;
+  });
+  const auto t = build(b.tree());
+  const auto stairs = [](std::int8_t, CellReason r) {
+    return r == CellReason::kStairs || r == CellReason::kStairTop;
+  };
+  EXPECT_EQ(count(t, 4.0, 1.0, 4 + len, 3.0, stairs).hits, 0);
+  EXPECT_GE(count(t, 4.0, 1.6, 4 + len, 2.4, is_free).fraction(), 0.97);
+}
+
 TEST(TraversableMap, DropOffEdgeIsUntraversableOnItsUpperSide) {
   // A 0.3 m platform with no ramp: a drop all round.
   VoxelBuilder b;
