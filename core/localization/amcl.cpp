@@ -522,7 +522,7 @@ void Amcl::resample_disputed() noexcept {
     }
   }
   systematic_counts(weights_.data(), n_, n_ - j, rng_.uniform(), counts_.data());
-  j = append_counted(j);
+  (void)append_counted(j);
   poses_.swap(poses_next_);
   for (int i = 0; i < n_; ++i) weights_[static_cast<std::size_t>(i)] = 1.0 / n_;
 }

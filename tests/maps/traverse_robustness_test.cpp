@@ -47,8 +47,10 @@ ReasonFractions reasons(const TraversableMap& t, double x0, double y0, double x1
   ReasonFractions f;
   const auto& g = t.grid.geometry();
   const double r = g.resolution_m;
-  for (double y = y0 + r / 2; y < y1; y += r) {
-    for (double x = x0 + r / 2; x < x1; x += r) {
+  for (int ky = 0; y0 + (ky + 0.5) * r < y1; ++ky) {
+    const double y = y0 + (ky + 0.5) * r;
+    for (int kx = 0; x0 + (kx + 0.5) * r < x1; ++kx) {
+      const double x = x0 + (kx + 0.5) * r;
       const auto c = g.world_to_cell(x, y);
       if (!g.contains(c)) continue;
       const CellReason why = t.reason[g.index(c)];

@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <functional>
 #include <numbers>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <octomap/OcTree.h>
@@ -23,6 +24,13 @@ namespace sim = drivers::sim;
 constexpr double kDeg = std::numbers::pi / 180.0;
 constexpr double kRes = 0.05;
 
+// Cell centres a + step / 2, a + 3 step / 2, ... below b, counted (no accumulated rounding).
+std::vector<double> centres(double a, double b, double step) {
+  std::vector<double> out;
+  for (int k = 0; a + (k + 0.5) * step < b; ++k) out.push_back(a + (k + 0.5) * step);
+  return out;
+}
+
 // An octree written voxel by voxel: per column a ground surface at height h(x, y) (the voxel
 // holding the surface occupied, free space above it up to 1.5 m), plus any extra voxels.
 class VoxelBuilder {
@@ -36,13 +44,13 @@ class VoxelBuilder {
   // Ground over [x0, x1) x [y0, y1) at height h(x, y) (NaN: no ground, nothing written).
   void ground(double x0, double y0, double x1, double y1,
               const std::function<double(double, double)>& h, double free_to = 1.5) {
-    for (double y = y0 + kRes / 2; y < y1; y += kRes) {
-      for (double x = x0 + kRes / 2; x < x1; x += kRes) {
+    for (const double y : centres(y0, y1, kRes)) {
+      for (const double x : centres(x0, x1, kRes)) {
         const double z = h(x, y);
         if (std::isnan(z)) continue;
         const double top = std::floor((z - 1e-6) / kRes) * kRes;  // bottom of the surface voxel
         set(x, y, top + kRes / 2, true);
-        for (double f = top + 1.5 * kRes; f < free_to; f += kRes) set(x, y, f, false);
+        for (const double f : centres(top + kRes, free_to, kRes)) set(x, y, f, false);
       }
     }
   }
@@ -51,9 +59,9 @@ class VoxelBuilder {
         x, y, z, occupied ? tree_.getClampingThresMaxLog() : tree_.getClampingThresMinLog(), true);
   }
   void box(double x0, double y0, double z0, double x1, double y1, double z1, bool occupied) {
-    for (double z = z0 + kRes / 2; z < z1; z += kRes) {
-      for (double y = y0 + kRes / 2; y < y1; y += kRes) {
-        for (double x = x0 + kRes / 2; x < x1; x += kRes) set(x, y, z, occupied);
+    for (const double z : centres(z0, z1, kRes)) {
+      for (const double y : centres(y0, y1, kRes)) {
+        for (const double x : centres(x0, x1, kRes)) set(x, y, z, occupied);
       }
     }
   }
@@ -77,8 +85,8 @@ Count count(const TraversableMap& t, double x0, double y0, double x1, double y1,
             const std::function<bool(std::int8_t, CellReason)>& pred) {
   Count c;
   const auto& g = t.grid.geometry();
-  for (double y = y0 + kRes / 2; y < y1; y += kRes) {
-    for (double x = x0 + kRes / 2; x < x1; x += kRes) {
+  for (const double y : centres(y0, y1, kRes)) {
+    for (const double x : centres(x0, x1, kRes)) {
       const auto cell = g.world_to_cell(x, y);
       if (!g.contains(cell)) continue;
       const std::int8_t v = t.grid.at(cell);
@@ -91,8 +99,9 @@ Count count(const TraversableMap& t, double x0, double y0, double x1, double y1,
 }
 [[maybe_unused]] void dump(const TraversableMap& t, double x0, double y0, double x1, double y1) {
   const auto& g = t.grid.geometry();
-  for (double y = y1 - kRes / 2; y > y0; y -= kRes) {
-    for (double x = x0 + kRes / 2; x < x1; x += kRes) {
+  for (int k = 0; y1 - (k + 0.5) * kRes > y0; ++k) {
+    const double y = y1 - (k + 0.5) * kRes;
+    for (const double x : centres(x0, x1, kRes)) {
       const auto c = g.world_to_cell(x, y);
       std::putchar(g.contains(c) ? "_.sOXdTnES"[static_cast<int>(t.reason[g.index(c)])] : '?');
     }
