@@ -210,13 +210,14 @@ TEST(LocalPlannerBand, FollowsTheRobotAndConnectsTheNextPathSegment) {
   auto band = make_band();
   const auto path = line({1.0, 3.0}, {9.0, 3.0});
   ASSERT_EQ(band.set_path(path, {1.0, 3.0, 0.0}, c), BandStatus::kOk);
-  for (double x = 1.0; x <= 6.0; x += 0.05) {
+  for (int k = 0; k <= 100; ++k) {
+    const double x = 1.0 + 0.05 * k;
     ASSERT_EQ(band.update({x, 3.0, 0.0}, c), BandStatus::kOk) << x;
     ASSERT_TRUE(connected(band));
     ASSERT_NEAR(band.bubbles().front().center.x_m, x, 1e-9);
     ASSERT_NEAR(band.length_m(), 3.0, 0.15) << x;
   }
-  for (double x = 6.0; x <= 9.0; x += 0.05) band.update({x, 3.0, 0.0}, c);
+  for (int k = 0; k <= 60; ++k) band.update({6.0 + 0.05 * k, 3.0, 0.0}, c);
   EXPECT_TRUE(band.reaches_path_end());
   EXPECT_LT(band.size(), 4);
 }
@@ -269,12 +270,13 @@ TEST(LocalPlannerBand, ATrappedBandRejoinsThePathAheadWhereThePathDoublesBack) {
   // Drive along the path to 0.55 of P1 → P2.
   auto along = [&](int seg, double u) {
     const Point2D a = path[static_cast<std::size_t>(seg)];
-    const Point2D b = path[static_cast<std::size_t>(seg + 1)];
+    const Point2D b = path[static_cast<std::size_t>(seg) + 1];
     return Pose2D{a.x_m + u * (b.x_m - a.x_m), a.y_m + u * (b.y_m - a.y_m),
                   std::atan2(b.y_m - a.y_m, b.x_m - a.x_m)};
   };
-  for (double u = 0.0; u <= 1.0; u += 0.02) ASSERT_EQ(band.update(along(0, u), c), BandStatus::kOk);
-  for (double u = 0.0; u <= 0.55 + 1e-9; u += 0.02) {
+  for (int k = 0; k <= 50; ++k) ASSERT_EQ(band.update(along(0, 0.02 * k), c), BandStatus::kOk);
+  for (int k = 0; k <= 27; ++k) {
+    const double u = 0.02 * k;
     ASSERT_EQ(band.update(along(1, u), c), BandStatus::kOk);
   }
   const Pose2D r = along(1, 0.55);
@@ -335,7 +337,7 @@ TEST(LocalPlannerBand, FixedCapacityAndBadInput) {
 std::vector<Bubble> straight_band(double x0, double x1, double y, double r = 0.68) {
   std::vector<Bubble> b;
   if (x0 >= x1) return {{{x0, y}, r}, {{x1, y}, r}};  // overshot: the band leads back
-  for (double x = x0; x <= x1 + 1e-9; x += 0.5) b.push_back({{x, y}, r});
+  for (int k = 0; x0 + 0.5 * k <= x1 + 1e-9; ++k) b.push_back({{x0 + 0.5 * k, y}, r});
   if (b.back().center.x_m < x1 - 1e-9) b.push_back({{x1, y}, r});
   return b;
 }
@@ -1061,7 +1063,8 @@ DriveResult drive(LocalPlanner& lp, const World& w, Pose2D p, double max_time_s,
   VelocityCommand cur;
   const double dt = 0.01;
   bool started = false;
-  for (double t = 0.0; t < max_time_s; t += dt) {
+  for (int k = 0; k * dt < max_time_s; ++k) {
+    const double t = k * dt;
     if (event) event(t, lp);
     const auto out = lp.step(p, cur, c, pitch_rad, dt);
     if (!started) {
@@ -1489,7 +1492,7 @@ GoalTurnRun goal_turn_run(
   };
   GoalTurnRun r;
   const double dt = 0.01;
-  for (double t = 0.0; t < 40.0; t += dt) {
+  for (int k = 0; k * dt < 40.0; ++k) {
     if (event) event(r.last, c);
     const Pose2D seen{p.x_m, p.y_m + jitter(), p.yaw_rad};
     r.prev_turn_rate_radps = r.last.cmd.angular_radps;
