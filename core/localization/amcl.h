@@ -94,10 +94,10 @@ struct AmclOptions {
   // is then metres away, a pose the base cannot have reached. While tracking (since the last
   // kLocalized verdict), the reported pose is what lies within the gate of the odometry prediction
   // of the previous estimate; a far cluster replaces it only after jump_confirm_updates consecutive
-  // updates as the heaviest with a pose that matches the scan at least as well (a relocalization,
-  // counted and flagged in the result), or at once when the tracked pose's match fraction is below
-  // lost_match_fraction (a kidnap). While the two disagree the
-  // estimate is kUncertain and each update resamples jump_keep_fraction of the set from the
+  // updates as the heaviest with a pose that matches the scan better by jump_min_match_gain (a
+  // relocalization, counted and flagged in the result), or at once when the tracked pose's match
+  // fraction is below lost_match_fraction (a kidnap). While the two disagree the estimate is
+  // kUncertain and each update resamples jump_keep_fraction of the set from the
   // tracked cluster (from the prediction if none is left) and the rest from all weights, with
   // no random particles: every disputed update is a fresh contest, not a compounded one.
   /// A cluster whose mean is farther than this from the prediction is a jump (0: gate off).

@@ -700,10 +700,11 @@ TEST(LocalizationAmcl, ContinuityGateHoldsTheTrackedPoseUntilAFarClusterHoldsFor
 }
 
 // The gate's second rule: a far cluster counts towards a jump only while its pose matches the
-// scan at least as well as the tracked one. Here it is the heaviest in every update (it holds
-// 63 of every 64 particles, re-split before each scan), past jump_confirm_updates: with the scan
-// explaining 2 beams in 5 from the far pose (the tracked pose matches better) it is never
-// followed; with 3 in 5 (the far pose matches better) it is, at the third update.
+// scan better than the tracked one (by jump_min_match_gain, 0.1 of the beams). Here it is the
+// heaviest in every update (it holds 63 of every 64 particles, re-split before each scan), past
+// jump_confirm_updates: with the scan explaining 2 beams in 5 from the far pose (the tracked
+// pose matches better) it is never followed; with 3 in 5 (the far pose matches better, by about
+// 0.2 of the beams) it is, at the third update.
 TEST(LocalizationAmcl, ContinuityGateNeverFollowsAHeavierClusterThatMatchesWorse) {
   for (const int share : {2, 3}) {
     SCOPED_TRACE(share);
