@@ -856,6 +856,7 @@ struct Classifier {
     // other's height. A ramp's low side, where its drop to the floor grows from one step to two,
     // has cells within a step of both a drop-top (two rows up) and that drop's own foot (on the
     // floor): not a tread, since the top and the foot are a step apart.
+    //
     // A tread lies between a drop-top (its edge ahead) and a rise-foot (its edge behind) whose
     // steps fall the same way, the foot behind the top: on a staircase falling along d, the
     // foot lies from the top against d. Tops and feet are grouped by row and by the octant of
