@@ -873,39 +873,32 @@ struct Classifier {
       const double a = std::atan2(static_cast<double>(f[1]), static_cast<double>(f[0]));
       return static_cast<int>((std::lround(a / (std::numbers::pi / 4.0)) + 8) % 8);
     };
-    const auto unit = [](int oct, double& ux, double& uy) {
-      if (oct == kNoFall) {
-        ux = uy = 0.0;
-        return;
-      }
-      ux = std::cos(oct * std::numbers::pi / 4.0);
-      uy = std::sin(oct * std::numbers::pi / 4.0);
+    const auto unit = [](int oct) -> std::array<double, 2> {
+      if (oct == kNoFall) return {0.0, 0.0};
+      return {std::cos(oct * std::numbers::pi / 4.0), std::sin(oct * std::numbers::pi / 4.0)};
     };
     const auto compatible = [](int a, int b) {
       if (a == kNoFall || b == kNoFall) return true;
       const int diff = std::abs(a - b) % 8;
       return std::min(diff, 8 - diff) <= 1;
     };
+    const auto xy = [&](std::size_t i) {
+      std::array<int, 2> c{};
+      cell_xy(i, c[0], c[1]);
+      return c;
+    };
     const auto foot_behind_top = [&](std::size_t t, std::size_t f, int ot, int of) {
       if (t == f) return true;
-      double ax = 0.0;
-      double ay = 0.0;
-      double bx = 0.0;
-      double by = 0.0;
-      unit(ot, ax, ay);
-      unit(of, bx, by);
+      const auto [ax, ay] = unit(ot);
+      const auto [bx, by] = unit(of);
       const double fx = ax + bx;
       const double fy = ay + by;
       const double fl = std::hypot(fx, fy);
       if (fl < 1e-9) return true;  // no fall direction to compare with
-      int tx = 0;
-      int ty = 0;
-      int cx = 0;
-      int cy = 0;
-      cell_xy(t, tx, ty);
-      cell_xy(f, cx, cy);
-      const double vx = cx - tx;
-      const double vy = cy - ty;
+      const auto [txi, tyi] = xy(t);
+      const auto [fxi, fyi] = xy(f);
+      const double vx = fxi - txi;
+      const double vy = fyi - tyi;
       // Within 60 degrees of the way back up the fall.
       return -(vx * fx + vy * fy) > 0.5 * std::hypot(vx, vy) * fl;
     };

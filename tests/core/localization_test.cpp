@@ -636,6 +636,13 @@ struct TwoHypotheses {
       ps[i] = compose(far, d);
     }
   }
+  // 63 of every 64 particles moved to the far pose: the far cluster is the heaviest.
+  void move_most_far(Amcl& amcl) const {
+    auto* ps = const_cast<Pose2D*>(amcl.particles());
+    for (int i = 0; i < amcl.particle_count(); ++i) {
+      if (i % 64 != 0) ps[i] = compose(far, between(truth, ps[i]));
+    }
+  }
   void scan(LaserScan& out, int far_share5) {
     LaserScan a;
     LaserScan b;
@@ -714,10 +721,7 @@ TEST(LocalizationAmcl, ContinuityGateNeverFollowsAHeavierClusterThatMatchesWorse
     room.start(amcl);
     LaserScan scan;
     for (int k = 1; k <= 5; ++k) {
-      auto* ps = const_cast<Pose2D*>(amcl.particles());
-      for (int i = 0; i < amcl.particle_count(); ++i) {
-        if (i % 64 != 0) ps[i] = compose(room.far, between(room.truth, ps[i]));
-      }
+      room.move_most_far(amcl);
       room.scan(scan, share);
       const auto r = amcl.update({}, scan, true);
       if (share == 2) {
@@ -757,10 +761,7 @@ TEST(LocalizationAmcl, ContinuityGateFollowsOnlyAFarPoseThatMatchesBetterByTheGa
     room.start(amcl);
     LaserScan scan;
     for (int k = 1; k <= 6; ++k) {
-      auto* ps = const_cast<Pose2D*>(amcl.particles());
-      for (int i = 0; i < amcl.particle_count(); ++i) {
-        if (i % 64 != 0) ps[i] = compose(room.far, between(room.truth, ps[i]));
-      }
+      room.move_most_far(amcl);
       room.scan(scan, 3);
       const auto r = amcl.update({}, scan, true);
       if (gain > 0.2 || k < 3) {
@@ -1057,6 +1058,7 @@ TEST(LocalizationAmcl, LaserOffsetIsHonoured) {
   const auto map = make_room();
   const Pose2D mount{0.15, 0.05, 0.1};
   std::vector<Pose2D> truth;
+  truth.reserve(40);
   for (int i = 0; i < 40; ++i) truth.push_back({2.0 + 0.1 * i, 3.5, 0.0});
   const auto odom = noisy_odometry(truth, {0.0, 0.0, 0.0, 0.0}, 1);
   for (const bool told : {true, false}) {
