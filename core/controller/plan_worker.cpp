@@ -394,7 +394,6 @@ void PlanWorker::answer(const PlanRequestMsg& msg) {
   planning::PlanStatus s = req.use_local_obstacles
                                ? planner.replan(map_, start, goal, seed, o_.termination)
                                : planner.solve(map_, start, goal, seed, o_.termination);
-
   const auto t1 = std::chrono::steady_clock::now();
   rec.status = s;
   rec.time_ms = std::chrono::duration<double, std::milli>(t1 - t0).count();

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include "core/common/arrival.h"
+
 namespace incline::core {
 
 Expected<void> KeepClear::init(const KeepClearOptions& o) {
@@ -355,10 +357,7 @@ double KeepClear::accelerated_m(double t_s, double v0, double v) const noexcept 
 double KeepClear::travel_s(double s, double v0, double v) const noexcept {
   v = std::max(v, v0);
   if (!(v > 1e-3)) return std::numeric_limits<double>::infinity();
-  const double a = o_.accel_mps2;
-  const double s_acc = (v * v - v0 * v0) / (2.0 * a);
-  if (s <= s_acc) return (-v0 + std::sqrt(v0 * v0 + 2.0 * a * std::max(0.0, s))) / a;
-  return (v - v0) / a + (s - s_acc) / v;
+  return earliest_arrival_s(s, v0, v, o_.accel_mps2);
 }
 
 bool KeepClear::way_out_free(const ClearanceMap& c, const Pose2D& robot, double dir, double s,
